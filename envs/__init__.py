@@ -1,0 +1,1 @@
+"""The five thesis tasks as Gymnasium environments (see envs/README.md)."""

@@ -1,0 +1,5 @@
+"""torchrl_elm: Extreme Learning Machine Q-learning inside TorchRL pipelines."""
+
+from __future__ import annotations
+
+__version__ = "0.1.0"
