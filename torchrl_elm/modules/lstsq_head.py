@@ -1,0 +1,386 @@
+"""LstsqHead: a linear output layer whose weights β are solved in closed form."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Literal
+
+import torch
+import torch.distributed as dist
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from tensordict.utils import NestedKey
+from torch import Tensor
+
+from torchrl_elm import ridge_selection as rs
+from torchrl_elm.solvers import SOLVERS, SolverName, solve_normal_equations
+
+
+def _check_positive(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return float(value)
+
+
+def _check_finite(name: str, x: Tensor) -> None:
+    if not torch.isfinite(x).all():
+        raise ValueError(f"{name} contain NaN or inf ({int((~torch.isfinite(x)).sum())} entries)")
+
+
+class LstsqHead(TensorDictModuleBase):
+    """Linear map ``features → outputs`` whose β is solved by regularised least squares.
+
+    The head owns β and the streaming sufficient statistics of the normal equations, kept in
+    ``stats_dtype`` (float64 by default): ``gram = Σ w φφᵀ``, ``rhs = Σ w φ t``, the target
+    energy ``Σ w t²`` and the sample weights. Memory is O(K·L²) whatever the number of samples.
+    :meth:`solve_` minimises, for each output group k,
+
+        (1/n) Σ_i w_i (φ_iᵀβ_k − t_ik)² + λ Σ_j d_j (β_jk − β⁰_jk)²
+
+    where n is the total sample weight (so rarely-taken actions shrink towards their prior),
+    ``d_j = 1`` for features and ``bias_ridge_ratio`` for the bias entry, and β⁰ is the current β
+    when ``prior=True`` (the LS-DQN Bayesian prior, ELM_SPEC §5.3), else 0.
+
+    With ``per_output=True`` every output column has its own statistics (K = out_features): the
+    Q-learning layout, where a transition only informs the action that was taken
+    (``accumulate(phi, y, action=a)``). Otherwise all outputs share one Gram matrix (K = 1).
+
+    Args:
+        in_features: feature dimension L.
+        out_features: number of outputs m (actions for Q-learning).
+        per_output: keep statistics per output column (per action).
+        bias: append a constant-1 feature.
+        ridge: λ relative to the normalised Gram ``G/n``, or ``"gcv"`` to choose it at every
+            solve by generalised cross-validation over ``ridge_grid``.
+        ridge_grid: candidate ridges for ``"gcv"`` and :meth:`select_ridge_`.
+        bias_ridge_ratio: the bias entry's share of λ (``d_bias``).
+        solver: ``"cholesky"`` (default; larger ridge then eigh on failure), ``"eigh"`` or
+            ``"pinv"`` (Moore–Penrose, ignores λ; entries below ``rcond``·max are dropped).
+        rcond: relative eigenvalue cut-off of the eigh/pinv solvers.
+        prior: solve towards the previous β instead of 0.
+        stats_dtype: dtype of the statistics and of β.
+        in_key: features key. out_key: output key.
+
+    Examples:
+        >>> from tensordict import TensorDict
+        >>> head = LstsqHead(in_features=3, out_features=2, in_key="hidden")
+        >>> phi = torch.randn(100, 3)
+        >>> head.accumulate(phi, phi @ torch.tensor([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]))
+        LstsqHead(...)
+        >>> head.solve_(ridge=1e-8)
+        LstsqHead(...)
+        >>> head(TensorDict(hidden=torch.tensor([1.0, 2.0, 3.0]))).get("action_value").round(decimals=3)
+        tensor([4., 5.])
+    """
+
+    def __init__(
+        self,
+        *,
+        in_features: int,
+        out_features: int,
+        per_output: bool = False,
+        bias: bool = True,
+        ridge: float | Literal["gcv"] = 1e-3,
+        ridge_grid: Sequence[float] = rs.DEFAULT_RIDGE_GRID,
+        bias_ridge_ratio: float = 1.0,
+        solver: SolverName = "cholesky",
+        rcond: float = 1e-12,
+        prior: bool = False,
+        stats_dtype: torch.dtype = torch.float64,
+        in_key: NestedKey = "hidden",
+        out_key: NestedKey = "action_value",
+    ) -> None:
+        super().__init__()
+        for name, value in (("in_features", in_features), ("out_features", out_features)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive int, got {value!r}")
+        if solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+        if not isinstance(stats_dtype, torch.dtype) or not stats_dtype.is_floating_point:
+            raise TypeError(f"stats_dtype must be a floating torch.dtype, got {stats_dtype!r}")
+        self.in_keys = [in_key]
+        self.out_keys = [out_key]
+        self.in_features = in_features
+        self.out_features = out_features
+        self.per_output = bool(per_output)
+        self.bias = bool(bias)
+        self.ridge = self._check_ridge(ridge)
+        self.ridge_grid = rs.validate_grid(ridge_grid)
+        self.bias_ridge_ratio = _check_positive("bias_ridge_ratio", bias_ridge_ratio)
+        self.solver = solver
+        self.rcond = _check_positive("rcond", rcond)
+        self.prior = bool(prior)
+        width = in_features + int(self.bias)
+        groups, cols = (out_features, 1) if self.per_output else (1, out_features)
+        self.register_buffer("beta", torch.zeros(width, out_features, dtype=stats_dtype))
+        self.register_buffer("gram", torch.zeros(groups, width, width, dtype=stats_dtype))
+        self.register_buffer("rhs", torch.zeros(groups, width, cols, dtype=stats_dtype))
+        self.register_buffer("sq_targets", torch.zeros(groups, dtype=stats_dtype))
+        self.register_buffer("group_weight", torch.zeros(groups, dtype=stats_dtype))
+        self.register_buffer("total_weight", torch.zeros((), dtype=stats_dtype))
+        self.register_buffer("selected_ridge", torch.full((), float("nan"), dtype=stats_dtype))
+
+    @staticmethod
+    def _check_ridge(ridge: float | str) -> float | str:
+        if ridge == "gcv":
+            return ridge
+        if isinstance(ridge, str):
+            raise ValueError(f"ridge must be a positive number or 'gcv', got {ridge!r}")
+        return _check_positive("ridge", ridge)
+
+    @property
+    def stats_dtype(self) -> torch.dtype:
+        return self.gram.dtype
+
+    # ------------------------------------------------------------------ prediction
+    def predict(self, features: Tensor) -> Tensor:
+        """``(*batch, L) → (*batch, m)``, computed in the features' dtype."""
+        self._check_features(features)
+        weight = self.beta.to(features.dtype)
+        out = features @ weight[: self.in_features]
+        return out + weight[self.in_features] if self.bias else out
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict.set(self.out_keys[0], self.predict(tensordict.get(self.in_keys[0])))
+        return tensordict
+
+    # ------------------------------------------------------------------ statistics
+    def _check_features(self, features: Tensor) -> None:
+        if not isinstance(features, Tensor):
+            raise TypeError(f"features must be a torch.Tensor, got {type(features).__name__}")
+        if not features.is_floating_point():
+            raise TypeError(f"features must be floating point, got dtype {features.dtype}")
+        if features.ndim < 1 or features.shape[-1] != self.in_features:
+            raise ValueError(
+                f"features must have shape (..., {self.in_features}), got {tuple(features.shape)}"
+            )
+
+    def _augment(self, features: Tensor) -> Tensor:
+        phi = features.reshape(-1, self.in_features).to(self.stats_dtype)
+        if self.bias:
+            phi = torch.cat([phi, phi.new_ones(phi.shape[0], 1)], dim=1)
+        return phi
+
+    def _action_index(self, action: Tensor, batch_shape: torch.Size) -> Tensor:
+        if not isinstance(action, Tensor):
+            raise TypeError(f"action must be a torch.Tensor, got {type(action).__name__}")
+        m = self.out_features
+        if m > 1 and action.shape == (*batch_shape, m):
+            if action.is_floating_point() or ((action != 0) & (action != 1)).any() or (action.sum(-1) != 1).any():
+                raise ValueError("one-hot action must hold exactly one 1 per row")
+            action = action.to(torch.long).argmax(-1)
+        elif action.shape == (*batch_shape, 1):
+            action = action[..., 0]
+        if action.shape != batch_shape:
+            raise ValueError(
+                f"action must have shape {tuple(batch_shape)} (indices) or {(*batch_shape, m)} "
+                f"(one-hot), got {tuple(action.shape)}"
+            )
+        if action.is_floating_point() or action.dtype == torch.bool:
+            raise TypeError(f"action indices must be integers, got dtype {action.dtype}")
+        if action.numel() and (action.min() < 0 or action.max() >= m):
+            raise ValueError(f"action indices must lie in [0, {m}), got range [{int(action.min())}, {int(action.max())}]")
+        return action.reshape(-1)
+
+    def accumulate(
+        self,
+        features: Tensor,
+        targets: Tensor,
+        action: Tensor | None = None,
+        weight: Tensor | None = None,
+    ) -> LstsqHead:
+        """Adds a chunk of ``(features, targets)`` to the sufficient statistics.
+
+        Args:
+            features: ``(*batch, L)`` floating point.
+            targets: ``(*batch, m)`` (or ``(*batch,)`` when m == 1); with ``action``, the
+                target of the taken output only: ``(*batch,)`` or ``(*batch, 1)``.
+            action: optional ``(*batch,)`` indices or ``(*batch, m)`` one-hot (``per_output``
+                heads only): each row then informs only its own output's statistics.
+            weight: optional ``(*batch,)`` non-negative sample weights.
+        """
+        self._check_features(features)
+        batch_shape = features.shape[:-1]
+        if not isinstance(targets, Tensor):
+            raise TypeError(f"targets must be a torch.Tensor, got {type(targets).__name__}")
+        if not targets.is_floating_point():
+            raise TypeError(f"targets must be floating point, got dtype {targets.dtype}")
+        if action is not None:
+            if not self.per_output:
+                raise ValueError("action= needs a head built with per_output=True")
+            index = self._action_index(action, batch_shape)
+            if targets.shape == (*batch_shape, 1):
+                targets = targets[..., 0]
+            expected = tuple(batch_shape)
+        else:
+            if targets.shape == batch_shape and self.out_features == 1:
+                targets = targets[..., None]
+            expected = (*batch_shape, self.out_features)
+        if tuple(targets.shape) != expected:
+            raise ValueError(f"targets must have shape {expected}, got {tuple(targets.shape)}")
+        _check_finite("features", features)
+        _check_finite("targets", targets)
+        phi = self._augment(features)
+        t = targets.reshape(phi.shape[0], -1).to(self.stats_dtype)
+        if weight is not None:
+            if not isinstance(weight, Tensor) or weight.shape != batch_shape:
+                raise ValueError(
+                    f"weight must be a tensor of shape {tuple(batch_shape)}, got "
+                    f"{tuple(weight.shape) if isinstance(weight, Tensor) else type(weight).__name__}"
+                )
+            _check_finite("weights", weight)
+            if (weight < 0).any():
+                raise ValueError("weights must be non-negative")
+            w = weight.reshape(-1).to(self.stats_dtype)
+            root = w.sqrt()[:, None]
+            phi, t = phi * root, t * root
+        else:
+            w = phi.new_ones(phi.shape[0])
+        self.total_weight += w.sum()
+        if action is None:
+            self.gram.add_((phi.T @ phi).expand_as(self.gram))
+            if self.per_output:
+                self.rhs[..., 0].add_((phi.T @ t).T)
+                self.sq_targets.add_((t * t).sum(0))
+            else:
+                self.rhs[0].addmm_(phi.T, t)
+                self.sq_targets.add_((t * t).sum())
+            self.group_weight.add_(w.sum())
+            return self
+        for k in torch.unique(index).tolist():
+            rows = (index == k).nonzero().squeeze(-1)
+            phi_k, t_k = phi[rows], t[rows]
+            self.gram[k].addmm_(phi_k.T, phi_k)
+            self.rhs[k].addmm_(phi_k.T, t_k)
+            self.sq_targets[k] += (t_k * t_k).sum()
+            self.group_weight[k] += w[rows].sum()
+        return self
+
+    def reset_stats(self) -> LstsqHead:
+        """Forgets all accumulated data (β is kept)."""
+        for buf in (self.gram, self.rhs, self.sq_targets, self.group_weight, self.total_weight):
+            buf.zero_()
+        return self
+
+    def decay_stats_(self, factor: float) -> LstsqHead:
+        """Multiplies the statistics by ``factor`` ∈ (0, 1] (online mode's forgetting).
+
+        The ridge is applied to the normalised Gram at solve time, so it stays constant under
+        decay (no covariance wind-up, ELM_SPEC §2).
+        """
+        if not 0 < factor <= 1:
+            raise ValueError(f"decay factor must be in (0, 1], got {factor!r}")
+        for buf in (self.gram, self.rhs, self.sq_targets, self.group_weight, self.total_weight):
+            buf.mul_(factor)
+        return self
+
+    def all_reduce_stats_(self, group: dist.ProcessGroup | None = None) -> LstsqHead:
+        """Sums the statistics over ``torch.distributed`` ranks; a no-op when not initialised."""
+        if dist.is_available() and dist.is_initialized():
+            for buf in (self.gram, self.rhs, self.sq_targets, self.group_weight, self.total_weight):
+                dist.all_reduce(buf, op=dist.ReduceOp.SUM, group=group)
+        return self
+
+    # ------------------------------------------------------------------ solving
+    def _penalty_shape(self) -> Tensor:
+        d = torch.ones(self.gram.shape[-1], dtype=self.stats_dtype, device=self.gram.device)
+        if self.bias:
+            d[-1] = self.bias_ridge_ratio
+        return d
+
+    def _prior_stack(self) -> Tensor:
+        """β as the solver's ``(K, L', c)`` layout."""
+        return self.beta.T[:, :, None] if self.per_output else self.beta[None]
+
+    def _require_data(self) -> None:
+        if float(self.total_weight) <= 0:
+            raise ValueError("LstsqHead has no data: call accumulate() before solve_()")
+
+    def solve_(
+        self,
+        ridge: float | Literal["gcv"] | None = None,
+        *,
+        solver: SolverName | None = None,
+        prior: bool | None = None,
+    ) -> LstsqHead:
+        """Solves β from the accumulated statistics (arguments override the constructor's)."""
+        self._require_data()
+        ridge = self.ridge if ridge is None else self._check_ridge(ridge)
+        solver = self.solver if solver is None else solver
+        if solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+        use_prior = self.prior if prior is None else bool(prior)
+        if ridge == "gcv":
+            ridge = self.select_ridge_(prior=use_prior)
+        n = self.total_weight
+        prior_stack = self._prior_stack() if use_prior else None
+        solution = solve_normal_equations(
+            self.gram / n,
+            self.rhs / n,
+            ridge * self._penalty_shape(),
+            solver=solver,
+            prior=prior_stack,
+            rcond=self.rcond,
+        )
+        self.beta.copy_(solution[..., 0].T if self.per_output else solution[0])
+        return self
+
+    def select_ridge_(
+        self,
+        grid: Sequence[float] | None = None,
+        *,
+        method: rs.RidgeSelection = "gcv",
+        features: Tensor | None = None,
+        targets: Tensor | None = None,
+        action: Tensor | None = None,
+        weight: Tensor | None = None,
+        prior: bool | None = None,
+    ) -> float:
+        """Chooses λ from ``grid`` by GCV (from the statistics alone) or exact LOO.
+
+        ``"loo"`` needs the rows themselves: pass exactly the data that was accumulated. The
+        choice is stored in ``selected_ridge`` and returned; :meth:`solve_` is not called.
+        """
+        self._require_data()
+        grid = self.ridge_grid if grid is None else rs.validate_grid(grid)
+        use_prior = self.prior if prior is None else bool(prior)
+        spec = rs.spectrum(
+            self.gram, self.rhs, self.sq_targets, self.group_weight, self._penalty_shape(),
+            self._prior_stack() if use_prior else None,
+        )
+        mus = torch.tensor(grid, dtype=self.stats_dtype, device=self.gram.device) * self.total_weight
+        if method == "gcv":
+            scores = rs.gcv_scores(spec, mus)
+        elif method == "loo":
+            if features is None or targets is None:
+                raise ValueError("method='loo' needs the accumulated features= and targets=")
+            scores = rs.loo_scores(spec, mus, self._group_rows(features, targets, action, weight))
+        else:
+            raise ValueError(f"method must be 'gcv' or 'loo', got {method!r}")
+        chosen = rs.select_ridge(scores, grid)
+        self.selected_ridge.fill_(chosen)
+        return chosen
+
+    def _group_rows(
+        self, features: Tensor, targets: Tensor, action: Tensor | None, weight: Tensor | None
+    ) -> list[tuple[Tensor, Tensor]]:
+        """Splits weighted, augmented rows by output group, mirroring :meth:`accumulate`."""
+        self._check_features(features)
+        phi = self._augment(features)
+        t = targets.reshape(phi.shape[0], -1).to(self.stats_dtype)
+        if weight is not None:
+            root = weight.reshape(-1, 1).to(self.stats_dtype).sqrt()
+            phi, t = phi * root, t * root
+        if not self.per_output:
+            return [(phi, t)]
+        if action is None:
+            return [(phi, t[:, k : k + 1]) for k in range(self.out_features)]
+        index = self._action_index(action, features.shape[:-1])
+        return [(phi[index == k], t[index == k]) for k in range(self.out_features)]
+
+    def extra_repr(self) -> str:
+        return (
+            f"in_features={self.in_features}, out_features={self.out_features}, "
+            f"per_output={self.per_output}, ridge={self.ridge}, solver={self.solver!r}"
+        )
