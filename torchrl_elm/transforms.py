@@ -1,0 +1,230 @@
+"""Image transforms for TorchRL envs that do not need torchvision.
+
+TorchRL's own :class:`torchrl.envs.transforms.Resize` (like ``Crop`` and ``CenterCrop``) imports
+torchvision, which cannot be installed beside the CPU build of torch this project pins. The
+:class:`Resize` here is a drop-in replacement built on :func:`torch.nn.functional.interpolate`.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from collections.abc import Sequence
+from copy import copy
+from typing import Literal
+
+import torch
+import torch.nn.functional as F
+from tensordict import TensorDictBase
+from tensordict.utils import NestedKey
+from torchrl.data import Composite, TensorSpec
+from torchrl.data.tensor_specs import ContinuousBox
+from torchrl.envs.transforms import ObservationTransform
+
+__all__ = ["INTERPOLATION_MODES", "Resize"]
+
+InterpolationMode = Literal["nearest", "nearest-exact", "bilinear", "bicubic", "area"]
+
+#: Interpolation names accepted by :class:`Resize`, as understood by ``F.interpolate``.
+INTERPOLATION_MODES: tuple[str, ...] = ("nearest", "nearest-exact", "bilinear", "bicubic", "area")
+
+# Modes for which F.interpolate takes ``antialias`` (and ``align_corners``).
+_ANTIALIAS_MODES = ("bilinear", "bicubic")
+
+
+def _positive_size(value: object, name: str) -> int:
+    if isinstance(value, bool):
+        raise TypeError(f"Resize: {name} must be a positive int, got {value!r}.")
+    try:
+        size = operator.index(value)
+    except TypeError:
+        raise TypeError(
+            f"Resize: {name} must be a positive int, got {value!r} ({type(value).__name__})."
+        ) from None
+    if size <= 0:
+        raise ValueError(f"Resize: {name} must be a positive int, got {size}.")
+    return size
+
+
+class Resize(ObservationTransform):
+    """Resizes pixel observations of shape ``(..., C, H, W)`` without torchvision.
+
+    Same constructor and output shapes as TorchRL's :class:`~torchrl.envs.transforms.Resize`,
+    implemented with :func:`torch.nn.functional.interpolate`, so it runs on CPU and CUDA
+    tensors and never imports torchvision.
+
+    * **Output size.** The resized image has spatial shape ``(w, h)``, exactly as TorchRL's
+      ``Resize`` (which hands ``[w, h]`` to torchvision, whose ``size`` is ``(rows, columns)``):
+      ``Resize(64, 84)`` turns ``(3, 210, 160)`` into ``(3, 64, 84)``. Despite its name,
+      ``w`` is therefore the number of rows. Square sizes are unaffected.
+    * **Leading dims.** Any number: an unbatched ``(C, H, W)`` frame from a single env, a
+      ``(B, C, H, W)`` replay batch, ``(B, T, C, H, W)``, frames stacked by ``CatFrames`` …
+    * **Antialiasing.** ``"bilinear"`` and ``"bicubic"`` use ``antialias=True`` as torchvision
+      does, so downscaling low-pass filters instead of aliasing (upscaling is unchanged for
+      bilinear; bicubic uses the PIL kernel ``a=-0.5``, as torchvision). ``"area"`` averages
+      pixel blocks and equals OpenCV's ``INTER_AREA`` for integer downscale factors.
+    * **Dtypes.** Floating inputs keep their dtype (float16/bfloat16 are computed in float32).
+      Integer inputs (e.g. ``uint8`` frames) are resized in floating point, rounded, clamped to
+      the dtype's range and cast back, so the dtype is kept.
+    * **Spec.** :meth:`transform_observation_spec` updates the shape and keeps the bounds:
+      constant bounds (the usual ``[0, 255]`` or ``[0, 1]``) are kept exactly; non-constant
+      bounds are resized with the same interpolation. ``"bicubic"`` can overshoot the range of
+      a float image (as in torchvision), so with a bounded float spec prefer another mode.
+
+    Args:
+        w (int or pair of ints): number of output rows (see above). A ``(w, h)`` pair is also
+            accepted, as in TorchRL.
+        h (int, optional): number of output columns. Defaults to ``w``.
+        interpolation (str, optional): one of ``"nearest"``, ``"nearest-exact"``,
+            ``"bilinear"``, ``"bicubic"``, ``"area"``. Defaults to ``"bilinear"``.
+        in_keys (sequence of NestedKey, optional): entries to resize. Defaults to
+            ``["pixels"]``.
+        out_keys (sequence of NestedKey, optional): entries to write. Defaults to ``in_keys``.
+
+    Raises:
+        ValueError: if a size is not positive or ``interpolation`` is unknown; at call time,
+            if an image has fewer than 3 dims.
+        TypeError: if a size is not an integer.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from torchrl_elm.transforms import Resize
+        >>> t = Resize(32, 48)
+        >>> td = TensorDict({"pixels": torch.randint(0, 256, (4, 3, 64, 96), dtype=torch.uint8)}, [4])
+        >>> out = t(td)["pixels"]
+        >>> out.shape, out.dtype
+        (torch.Size([4, 3, 32, 48]), torch.uint8)
+        >>> Resize(16)(TensorDict({"pixels": torch.rand(3, 64, 64)}))["pixels"].shape
+        torch.Size([3, 16, 16])
+
+        In an env, after ``ToTensorImage`` (the first frame of each episode is resized too):
+
+        >>> from torchrl.envs import Compose, GymEnv, ToTensorImage, TransformedEnv
+        >>> env = TransformedEnv(  # doctest: +SKIP
+        ...     GymEnv("CartPole-v1", from_pixels=True, pixels_only=True),
+        ...     Compose(ToTensorImage(), Resize(84, 84)),
+        ... )
+    """
+
+    def __init__(
+        self,
+        w: int | Sequence[int],
+        h: int | None = None,
+        interpolation: InterpolationMode = "bilinear",
+        in_keys: Sequence[NestedKey] | None = None,
+        out_keys: Sequence[NestedKey] | None = None,
+    ) -> None:
+        if isinstance(w, (list, tuple)):
+            if len(w) != 2 or h is not None:
+                raise ValueError(
+                    f"Resize: w given as a sequence must be a (w, h) pair with h=None, "
+                    f"got w={w!r}, h={h!r}."
+                )
+            w, h = w
+        w = _positive_size(w, "w")
+        h = w if h is None else _positive_size(h, "h")
+        if not isinstance(interpolation, str) or interpolation not in INTERPOLATION_MODES:
+            raise ValueError(
+                f"Resize: unknown interpolation {interpolation!r}; expected one of "
+                f"{INTERPOLATION_MODES}."
+            )
+        if in_keys is None:
+            in_keys = ["pixels"]
+        if out_keys is None:
+            out_keys = copy(in_keys)
+        super().__init__(in_keys=in_keys, out_keys=out_keys)
+        self.w = w
+        self.h = h
+        self.interpolation = interpolation
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """The output spatial shape ``(w, h)``, i.e. ``(rows, columns)``."""
+        return (self.w, self.h)
+
+    def _interpolate(self, x: torch.Tensor) -> torch.Tensor:
+        if self.interpolation in _ANTIALIAS_MODES:
+            return F.interpolate(
+                x, size=self.size, mode=self.interpolation, align_corners=False, antialias=True
+            )
+        return F.interpolate(x, size=self.size, mode=self.interpolation)
+
+    def _apply_transform(self, observation: torch.Tensor) -> torch.Tensor:
+        if observation.ndim < 3:
+            raise ValueError(
+                f"Resize expects images of shape (..., C, H, W) with at least 3 dims, got shape "
+                f"{tuple(observation.shape)}."
+            )
+        if observation.shape[-2:] == torch.Size(self.size):
+            return observation
+        dtype = observation.dtype
+        if dtype == torch.bool or dtype.is_complex:
+            raise TypeError(f"Resize: cannot interpolate a {dtype} image.")
+        lead, chw = observation.shape[:-3], observation.shape[-3:]
+        x = observation.reshape(math.prod(lead), *chw)
+        if dtype.is_floating_point:
+            compute = dtype if dtype in (torch.float32, torch.float64) else torch.float32
+            return self._interpolate(x.to(compute)).to(dtype).reshape(*lead, *chw[:1], *self.size)
+        # Integer frames: resize in floating point, round and clamp back into the dtype.
+        info = torch.iinfo(dtype)
+        compute = torch.float64 if info.bits > 16 else torch.float32
+        y = self._interpolate(x.to(compute)).round_().clamp_(info.min, info.max).to(dtype)
+        return y.reshape(*lead, *chw[:1], *self.size)
+
+    def _resize_bound(self, bound: torch.Tensor, shape: torch.Size) -> torch.Tensor:
+        flat = bound.reshape(-1)
+        if flat.numel() and bool((flat == flat[0]).all()):
+            return bound.new_full(shape, flat[0].item())
+        return self._apply_transform(bound)
+
+    def _transform_leaf_spec(self, spec: TensorSpec) -> TensorSpec:
+        if len(spec.shape) < 3:
+            raise ValueError(
+                f"Resize expects an image spec of shape (..., C, H, W) with at least 3 dims, "
+                f"got shape {tuple(spec.shape)}."
+            )
+        shape = torch.Size((*spec.shape[:-2], *self.size))
+        space = spec.space
+        if isinstance(space, ContinuousBox):
+            space.low = self._resize_bound(space.low, shape)
+            space.high = self._resize_bound(space.high, shape)
+        spec.shape = shape
+        return spec
+
+    def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
+        """Updates the image entries' shapes to ``(..., C, w, h)``, keeping dtypes and bounds.
+
+        Args:
+            observation_spec (TensorSpec): the env's observation spec, usually a ``Composite``.
+
+        Returns:
+            The spec, with every ``out_key`` entry holding the resized image spec.
+        """
+        if not isinstance(observation_spec, Composite):
+            return self._transform_leaf_spec(observation_spec)
+        keys = observation_spec.keys(True, True)
+        for in_key, out_key in zip(self.in_keys, self.out_keys, strict=True):
+            if in_key in keys:
+                observation_spec[out_key] = self._transform_leaf_spec(
+                    observation_spec[in_key].clone()
+                )
+        return observation_spec
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        # Without this the first observation of each episode would come out unresized.
+        previous = self.missing_tolerance
+        self.set_missing_tolerance(True)
+        try:
+            return self._call(tensordict_reset)
+        finally:
+            self.set_missing_tolerance(previous)
+
+    def __repr__(self) -> str:
+        return (
+            f"{type(self).__name__}(w={self.w}, h={self.h}, "
+            f"interpolation={self.interpolation!r}, in_keys={self.in_keys}, "
+            f"out_keys={self.out_keys})"
+        )
