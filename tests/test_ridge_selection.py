@@ -63,7 +63,7 @@ def test_selection_prefers_a_large_ridge_for_pure_noise_and_a_small_one_for_clea
     for method in ("gcv", "loo"):
         for target, expected in ((clean, 1e-6), (noise, 100.0)):
             head = LstsqHead(in_features=30, out_features=1).accumulate(phi, target)
-            kwargs = {"features": phi, "targets": target} if method == "loo" else {}
+            kwargs = {"data": [(phi[:120], target[:120]), (phi[120:], target[120:])]} if method == "loo" else {}
             assert head.select_ridge_(grid, method=method, **kwargs) == expected
 
 
@@ -75,7 +75,7 @@ def test_gcv_ridge_in_solve_and_per_action_groups():
     head = LstsqHead(in_features=10, out_features=3, per_output=True, ridge="gcv", ridge_grid=[1e-5, 10.0])
     head.accumulate(phi, y, action=action).solve_()
     assert float(head.selected_ridge) == 10.0
-    loo = head.select_ridge_(method="loo", features=phi, targets=y, action=action)
+    loo = head.select_ridge_(method="loo", data=[(phi, y, action, None)])
     assert loo == 10.0
 
 
@@ -84,7 +84,7 @@ def test_ridge_selection_errors():
     with pytest.raises(ValueError, match="no data"):
         head.select_ridge_()
     head.accumulate(torch.randn(10, 3), torch.randn(10, 1))
-    with pytest.raises(ValueError, match="needs the accumulated features"):
+    with pytest.raises(ValueError, match="needs data="):
         head.select_ridge_(method="loo")
     with pytest.raises(ValueError, match="method must be"):
         head.select_ridge_(method="kfold")

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Literal
 
 import torch
@@ -24,7 +24,8 @@ def _check_positive(name: str, value: float) -> float:
 
 
 def _check_finite(name: str, x: Tensor) -> None:
-    if not torch.isfinite(x).all():
+    # One reduction instead of an elementwise mask: any NaN/inf (or overflow) makes the sum non-finite.
+    if not torch.isfinite(x.sum()):
         raise ValueError(f"{name} contain NaN or inf ({int((~torch.isfinite(x)).sum())} entries)")
 
 
@@ -239,7 +240,10 @@ class LstsqHead(TensorDictModuleBase):
             w = phi.new_ones(phi.shape[0])
         self.total_weight += w.sum()
         if action is None:
-            self.gram.add_((phi.T @ phi).expand_as(self.gram))
+            if self.gram.shape[0] == 1:
+                self.gram[0].addmm_(phi.T, phi)
+            else:
+                self.gram.add_((phi.T @ phi).expand_as(self.gram))
             if self.per_output:
                 self.rhs[..., 0].add_((phi.T @ t).T)
                 self.sq_targets.add_((t * t).sum(0))
@@ -331,16 +335,15 @@ class LstsqHead(TensorDictModuleBase):
         grid: Sequence[float] | None = None,
         *,
         method: rs.RidgeSelection = "gcv",
-        features: Tensor | None = None,
-        targets: Tensor | None = None,
-        action: Tensor | None = None,
-        weight: Tensor | None = None,
+        data: Iterable[tuple[Tensor, ...]] | None = None,
         prior: bool | None = None,
     ) -> float:
         """Chooses λ from ``grid`` by GCV (from the statistics alone) or exact LOO.
 
-        ``"loo"`` needs the rows themselves: pass exactly the data that was accumulated. The
-        choice is stored in ``selected_ridge`` and returned; :meth:`solve_` is not called.
+        ``"loo"`` needs the rows themselves: ``data`` re-yields exactly the chunks that were
+        accumulated, as ``(features, targets)`` or ``(features, targets, action, weight)``
+        tuples (streamed: the LOO error is a sum over rows). The choice is stored in
+        ``selected_ridge`` and returned; :meth:`solve_` is not called.
         """
         self._require_data()
         grid = self.ridge_grid if grid is None else rs.validate_grid(grid)
@@ -353,9 +356,11 @@ class LstsqHead(TensorDictModuleBase):
         if method == "gcv":
             scores = rs.gcv_scores(spec, mus)
         elif method == "loo":
-            if features is None or targets is None:
-                raise ValueError("method='loo' needs the accumulated features= and targets=")
-            scores = rs.loo_scores(spec, mus, self._group_rows(features, targets, action, weight))
+            if data is None:
+                raise ValueError("method='loo' needs data=: the accumulated (features, targets) chunks")
+            scores = sum(rs.loo_scores(spec, mus, self._group_rows(*chunk)) for chunk in data)
+            if not isinstance(scores, Tensor):
+                raise ValueError("method='loo' got data= that yielded no chunks")
         else:
             raise ValueError(f"method must be 'gcv' or 'loo', got {method!r}")
         chosen = rs.select_ridge(scores, grid)
@@ -363,7 +368,11 @@ class LstsqHead(TensorDictModuleBase):
         return chosen
 
     def _group_rows(
-        self, features: Tensor, targets: Tensor, action: Tensor | None, weight: Tensor | None
+        self,
+        features: Tensor,
+        targets: Tensor,
+        action: Tensor | None = None,
+        weight: Tensor | None = None,
     ) -> list[tuple[Tensor, Tensor]]:
         """Splits weighted, augmented rows by output group, mirroring :meth:`accumulate`."""
         self._check_features(features)

@@ -1,0 +1,119 @@
+"""Benchmark: LstsqHead update cost vs N and L, and the Gram accumulation's GEMM efficiency.
+
+GEMM efficiency = achieved FLOP/s of ``LstsqHead.accumulate`` (2·N·L'² flops for ``ΦᵀΦ``, the
+dominant term) / FLOP/s of ``torch.matmul`` of the same shape and dtype, measured interleaved in
+the same process. Goal: ≥ 70% for L ≥ 1024.
+
+Usage:
+    python recipes/bench_solver.py [--out results/bench_solver.json] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import torch
+
+from torchrl_elm.modules import LstsqHead
+
+
+def best_of(fn, repeats: int) -> float:
+    """Median wall seconds of ``fn()`` over ``repeats`` runs after one warm-up."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def gemm_rows(sizes_l, n, repeats):
+    rows = []
+    for width in sizes_l:
+        phi = torch.randn(n, width, dtype=torch.float64)
+        head = LstsqHead(in_features=width - 1, out_features=4)  # +1 bias column = width
+        targets = torch.randn(n, 4, dtype=torch.float64)
+        features = phi[:, :-1].contiguous()
+        a, b = phi.T.contiguous(), phi
+        matmul_s, accumulate_s = [], []
+        for _ in range(repeats):  # interleaved A B A B
+            matmul_s.append(best_of(lambda a=a, b=b: torch.matmul(a, b), 1))
+            accumulate_s.append(best_of(lambda h=head, f=features, t=targets: h.accumulate(f, t), 1))
+        flops = 2.0 * n * width * width
+        t_mm, t_acc = statistics.median(matmul_s), statistics.median(accumulate_s)
+        rows.append({
+            "N": n, "L": width, "dtype": "float64",
+            "matmul_seconds": t_mm, "accumulate_seconds": t_acc,
+            "matmul_gflops": flops / t_mm / 1e9, "accumulate_gflops": flops / t_acc / 1e9,
+            "gemm_efficiency": t_mm / t_acc,
+        })
+        print(f"gram  N={n:6d} L={width:5d}  matmul {flops / t_mm / 1e9:6.1f} GFLOP/s  "
+              f"accumulate {flops / t_acc / 1e9:6.1f} GFLOP/s  efficiency {t_mm / t_acc:6.1%}")
+    return rows
+
+
+def solve_rows(sizes_l, actions, repeats):
+    rows = []
+    for width in sizes_l:
+        head = LstsqHead(in_features=width, out_features=actions, per_output=True)
+        phi = torch.randn(2 * width, width)
+        head.accumulate(phi, torch.randn(2 * width), action=torch.randint(0, actions, (2 * width,)))
+        secs = {s: best_of(lambda h=head, s=s: h.solve_(solver=s), repeats) for s in ("cholesky", "eigh")}
+        gcv = best_of(lambda h=head: h.select_ridge_(), max(1, repeats // 2))
+        rows.append({"L": width, "actions": actions, **{f"solve_{k}_seconds": v for k, v in secs.items()},
+                     "gcv_select_seconds": gcv})
+        print(f"solve L={width:5d} A={actions}  cholesky {secs['cholesky']:.4f} s  eigh {secs['eigh']:.4f} s  "
+              f"gcv grid {gcv:.4f} s")
+    return rows
+
+
+def accumulate_vs_n(width, sizes_n, repeats):
+    rows = []
+    for n in sizes_n:
+        head = LstsqHead(in_features=width, out_features=4, per_output=True)
+        phi, y, a = torch.randn(n, width), torch.randn(n), torch.randint(0, 4, (n,))
+        secs = best_of(lambda h=head: h.accumulate(phi, y, action=a), repeats)
+        rows.append({"N": n, "L": width, "actions": 4, "accumulate_seconds": secs})
+        print(f"per-action accumulate N={n:6d} L={width}  {secs:.4f} s")
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="results/bench_solver.json")
+    parser.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
+    args = parser.parse_args()
+    sizes_l = [257, 513] if args.quick else [513, 1025, 2049, 4097]
+    n = 2048 if args.quick else 8192
+    repeats = 2 if args.quick else 5
+    result = {
+        "machine": {"cpu": cpu_model(), "threads": torch.get_num_threads(), "torch": torch.__version__},
+        "date": time.strftime("%Y-%m-%d"),
+        "gram": gemm_rows(sizes_l, n, repeats),
+        "solve": solve_rows([128, 512] if args.quick else [256, 512, 1024, 2048], 4, repeats),
+        "accumulate_vs_n": accumulate_vs_n(256 if args.quick else 1024, [1024, 4096] if args.quick else [1024, 8192, 65536], repeats),
+    }
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
