@@ -88,7 +88,7 @@ def accumulate_vs_n(width, sizes_n, repeats):
     for n in sizes_n:
         head = LstsqHead(in_features=width, out_features=4, per_output=True)
         phi, y, a = torch.randn(n, width), torch.randn(n), torch.randint(0, 4, (n,))
-        secs = best_of(lambda h=head: h.accumulate(phi, y, action=a), repeats)
+        secs = best_of(lambda h=head, p=phi, y=y, a=a: h.accumulate(p, y, action=a), repeats)
         rows.append({"N": n, "L": width, "actions": 4, "accumulate_seconds": secs})
         print(f"per-action accumulate N={n:6d} L={width}  {secs:.4f} s")
     return rows
