@@ -19,10 +19,11 @@ def fista_lasso(
     iterations: int,
     variant: FistaVariant = "textbook",
 ) -> Tensor:
-    """Approximately solves ``min_D ||Z D - X||_F^2 + l1_penalty * ||D||_1`` from ``Z^T Z``, ``Z^T X``.
+    """Approximately solves ``min_D 1/2 ||Z D - X||_F^2 + l1_penalty * ||D||_1`` from Grams.
 
-    Only the sufficient statistics are needed, so the data can be streamed. ``Lf`` is the largest
-    eigenvalue of ``zz``.
+    Only the sufficient statistics ``Z^T Z`` and ``Z^T X`` are needed, so the data can be
+    streamed. ``Lf`` is the largest eigenvalue of ``zz`` (the Lipschitz constant of the gradient
+    ``Z^T Z D - Z^T X``).
 
     * ``"reference"``: the H-ELM authors' MATLAB loop verbatim -- gradient step ``2 / Lf``,
       threshold ``l1_penalty / Lf`` and the extrapolation ``Y = D1 + (t - 1) / t1 * (D - D1)``

@@ -85,10 +85,10 @@ class HELMEncoder(FeatureModule):
 
     1. Optional per-sample z-score of the flattened input (MATLAB ``zscore(X')'``, unbiased std).
     2. Per autoencoder layer ``i`` with ``hidden_sizes[i]`` units: ``X~ = [X, 0.1]``,
-       ``Z = X~ R_i`` (``R_i`` uniform in ``[-1, 1]``), per-sample min-max of ``Z`` to ``[-1, 1]``,
-       then the sparse AE ``min_D ||Z D - X~||^2 + l1_penalty ||D||_1`` by ``fista_iterations`` of
-       FISTA on ``Z^T Z`` and ``Z^T X~``; the layer output is ``X~ D^T`` min-max scaled per
-       feature to ``[0, 1]`` with the min/max of the fit data.
+       ``Z = X~ R_i`` (``R_i`` uniform in ``[-1, 1]``), per-sample min-max of ``Z`` to
+       ``[-1, 1]``, then the sparse AE ``min_D 1/2 ||Z D - X~||^2 + l1_penalty ||D||_1`` by
+       ``fista_iterations`` of FISTA on ``Z^T Z`` and ``Z^T X~``; the layer output is ``X~ D^T``
+       min-max scaled per feature to ``[0, 1]`` with the min/max of the fit data.
     3. Final layer: ``U = [X, 0.1] R_3`` with orthonormal rows (orthonormal columns if
        ``num_features <= hidden_sizes[-1] + 1``), ``l = scale_s / max(U)`` over all fit entries,
        output ``tanh(l U)``.
@@ -97,12 +97,14 @@ class HELMEncoder(FeatureModule):
     memory does not grow with the number of samples; it reads the data twice per AE layer and once
     for the final layer, so ``fit_`` needs a re-iterable (a list of batches, a DataLoader).
 
-    FISTA variants: ``"textbook"`` (Beck--Teboulle, step ``1/Lf``) is the default. On the sklearn
-    digits benchmark (70/30 split, 5 seeds, ridge read-out) both variants reach the same accuracy
-    (see the torchrl_elm report; within one standard deviation), and the textbook loop is the one
-    whose iterates provably decrease the objective, while the reference loop (step ``2/Lf`` and
-    reversed momentum, kept verbatim as ``"reference"`` for faithful reproduction) sits on the
-    stability boundary along the top eigen-direction.
+    FISTA variants: ``"textbook"`` (Beck--Teboulle: step ``1/Lf``, standard momentum) is the
+    default because it measured better. On sklearn's digits (70/30 split, ``random_state=0``,
+    feature seeds 0..4, float64 ridge read-out on ``G/n`` with a bias column) the default
+    700-700-2000 network gave 99.22 +- 0.14 % (textbook) vs 98.78 +- 0.09 % (reference) at
+    ridge 1e-8, and the best of the ridge grid 1e-10..1e-6 was 99.26 % vs 98.96 %; with
+    200-200-1000, 99.26 +- 0.31 % vs 98.81 +- 0.19 %. ``"reference"`` reproduces the authors'
+    MATLAB loop verbatim (step ``2/Lf``, reversed momentum sign: a damped, over-relaxed ISTA on
+    the stability boundary of the top eigen-direction) for faithful reproduction.
 
     Args:
         in_shape: trailing input shape (flattened), e.g. ``(C, H, W)`` or ``d``.

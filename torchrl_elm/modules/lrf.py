@@ -102,10 +102,11 @@ class LRFEncoder(FeatureModule):
         self.pooled_hw = tuple(
             (n + 2 * self.padding - self.pool_size) // self.pool_stride + 1 for n in self.conv_hw
         )
-        if min(self.pooled_hw) < 1:
+        if self.pool_size > min(self.conv_hw):
             raise ValueError(
-                f"pool_size={pool_size} with stride {pool_stride} leaves no output on the "
-                f"{self.conv_hw} conv maps; use a smaller window"
+                f"pool_size={pool_size} is larger than the {self.conv_hw[0]}x{self.conv_hw[1]} "
+                f"conv maps ({h}x{w} input, filter_size={filter_size}); expected <= "
+                f"{min(self.conv_hw)}"
             )
 
         gen = torch.Generator().manual_seed(seed)
