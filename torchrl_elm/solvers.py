@@ -25,12 +25,101 @@ def symmetrize(gram: Tensor) -> Tensor:
     return 0.5 * (gram + gram.transpose(-1, -2))
 
 
-def _eigh_solve(matrix: Tensor, rhs: Tensor, rcond: float) -> Tensor:
-    """Solves ``M X = rhs`` for symmetric ``M`` by eigendecomposition, dropping tiny eigenvalues."""
-    evals, evecs = torch.linalg.eigh(matrix)
-    cutoff = rcond * evals.abs().amax(dim=-1, keepdim=True).clamp_min(torch.finfo(evals.dtype).tiny)
-    inv = torch.where(evals > cutoff, 1.0 / evals, torch.zeros_like(evals))
-    return evecs @ (inv.unsqueeze(-1) * (evecs.transpose(-1, -2) @ rhs))
+class RidgeFactor:
+    """Factorisation of ``G + diag(d)`` for a stack of K systems, reusable for many right-hand sides.
+
+    ``"cholesky"`` factors with :func:`torch.linalg.cholesky_ex`; systems whose factorisation
+    fails are retried with the penalty times 10 (up to ``max_retries`` times) and then handled by
+    eigendecomposition. ``"eigh"`` uses the eigendecomposition with a relative eigenvalue cut-off
+    ``rcond``. ``"pinv"`` ignores the penalty and gives the Moore–Penrose solution
+    ``P + G⁺ (B − G P)`` (the thesis's β = H⁺T when ``P = 0``), so H is never held whole.
+
+    Fitted-Q iterations change only the right-hand side, so one factor serves them all.
+
+    Args:
+        gram: ``(K, L, L)`` symmetric positive semi-definite Gram matrices.
+        penalty: ``(L,)`` non-negative diagonal ridge.
+        solver: one of ``"cholesky"``, ``"eigh"``, ``"pinv"``.
+        rcond: relative eigenvalue cut-off of the ``eigh`` and ``pinv`` paths.
+        max_retries: ridge increases tried before the ``eigh`` fallback.
+
+    Examples:
+        >>> G = torch.eye(3, dtype=torch.float64)[None]
+        >>> factor = RidgeFactor(G, torch.ones(3, dtype=torch.float64))
+        >>> factor.solve(torch.ones(1, 3, 1, dtype=torch.float64)).flatten()
+        tensor([0.5000, 0.5000, 0.5000], dtype=torch.float64)
+    """
+
+    def __init__(
+        self,
+        gram: Tensor,
+        penalty: Tensor,
+        *,
+        solver: SolverName = "cholesky",
+        rcond: float = 1e-12,
+        max_retries: int = 3,
+    ) -> None:
+        if solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+        self.solver = solver
+        self.rcond = rcond
+        gram = symmetrize(gram)
+        k = gram.shape[0]
+        # Per-system penalty actually used (cholesky retries scale it up).
+        self.penalty = penalty.expand(k, -1).clone()
+        self.gram = gram if solver == "pinv" else None
+        self.chol: Tensor | None = None
+        self.eig_index = torch.arange(k, device=gram.device)
+        self.eig: tuple[Tensor, Tensor] | None = None
+        if solver == "cholesky":
+            self.chol = torch.empty_like(gram)
+            pending = self.eig_index
+            for attempt in range(max_retries + 1):
+                factor, info = torch.linalg.cholesky_ex(gram[pending] + torch.diag_embed(self.penalty[pending]))
+                ok = info == 0
+                self.chol[pending[ok]] = factor[ok]
+                pending = pending[~ok]
+                if pending.numel() == 0 or attempt == max_retries:
+                    break
+                self.penalty[pending] *= 10.0
+                logger.warning(
+                    "Cholesky failed for %d system(s); retrying with the ridge times %g",
+                    pending.numel(), 10.0 ** (attempt + 1),
+                )
+            self.eig_index = pending
+            if pending.numel():
+                logger.warning("Cholesky failed after %d retries; solving %d system(s) by eigh", max_retries, pending.numel())
+                self.penalty[pending] = penalty
+        if self.eig_index.numel():
+            target = gram[self.eig_index]
+            if solver != "pinv":
+                target = target + torch.diag_embed(self.penalty[self.eig_index])
+            self.eig = torch.linalg.eigh(target)
+
+    def _eig_apply(self, rhs: Tensor) -> Tensor:
+        evals, evecs = self.eig
+        cutoff = self.rcond * evals.abs().amax(dim=-1, keepdim=True).clamp_min(torch.finfo(evals.dtype).tiny)
+        inv = torch.where(evals > cutoff, 1.0 / evals, torch.zeros_like(evals))
+        return evecs @ (inv.unsqueeze(-1) * (evecs.transpose(-1, -2) @ rhs))
+
+    def solve(self, rhs: Tensor, prior: Tensor | None = None) -> Tensor:
+        """Returns ``X`` of shape ``(K, L, c)`` for right-hand sides ``rhs`` and optional prior."""
+        if self.solver == "pinv":
+            if prior is None:
+                return self._eig_apply(rhs)
+            return prior + self._eig_apply(rhs - self.gram @ prior)
+        if prior is not None:
+            rhs = rhs + self.penalty[:, :, None] * prior
+        if self.solver == "eigh":
+            return self._eig_apply(rhs)
+        solution = torch.empty_like(rhs)
+        done = torch.ones(rhs.shape[0], dtype=torch.bool, device=rhs.device)
+        done[self.eig_index] = False
+        if done.any():
+            solution[done] = torch.cholesky_solve(rhs[done], self.chol[done])
+        if self.eig_index.numel():
+            solution[self.eig_index] = self._eig_apply(rhs[self.eig_index])
+        return solution
 
 
 def solve_normal_equations(
@@ -43,22 +132,7 @@ def solve_normal_equations(
     rcond: float = 1e-12,
     max_retries: int = 3,
 ) -> Tensor:
-    """Solves ``(G + diag(d)) X = B + diag(d) P`` for a stack of K systems.
-
-    ``"cholesky"`` factors ``G + diag(d)`` with :func:`torch.linalg.cholesky_ex`; systems whose
-    factorisation fails are retried with the penalty times 10 (up to ``max_retries`` times) and
-    then solved by ``"eigh"``. ``"eigh"`` solves by eigendecomposition with a relative eigenvalue
-    cut-off ``rcond``. ``"pinv"`` ignores the penalty and returns the Moore–Penrose solution
-    ``P + G⁺ (B − G P)`` (the thesis's β = H⁺T when ``P = 0``), so H is never held whole.
-
-    Args:
-        gram: ``(K, L, L)`` symmetric positive semi-definite Gram matrices.
-        rhs: ``(K, L, c)`` right-hand sides ``Hᵀ T``.
-        penalty: ``(L,)`` non-negative diagonal ridge.
-        solver: one of ``"cholesky"``, ``"eigh"``, ``"pinv"``.
-        prior: optional ``(K, L, c)`` solution to shrink towards.
-        rcond: relative eigenvalue cut-off of the ``eigh`` and ``pinv`` paths.
-        max_retries: ridge increases tried before the ``eigh`` fallback.
+    """Solves ``(G + diag(d)) X = B + diag(d) P`` for a stack of K systems (see :class:`RidgeFactor`).
 
     Examples:
         >>> G = torch.eye(3, dtype=torch.float64)[None]
@@ -66,34 +140,5 @@ def solve_normal_equations(
         >>> solve_normal_equations(G, B, torch.ones(3, dtype=torch.float64)).flatten()
         tensor([0.5000, 0.5000, 0.5000], dtype=torch.float64)
     """
-    if solver not in SOLVERS:
-        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
-    gram = symmetrize(gram)
-    if solver == "pinv":
-        if prior is None:
-            return _eigh_solve(gram, rhs, rcond)
-        return prior + _eigh_solve(gram, rhs - gram @ prior, rcond)
-    penalized_rhs = rhs if prior is None else rhs + penalty[:, None] * prior
-    if solver == "eigh":
-        return _eigh_solve(gram + torch.diag_embed(penalty), penalized_rhs, rcond)
-
-    solution = torch.empty_like(rhs)
-    pending = torch.arange(gram.shape[0], device=gram.device)
-    scale = 1.0
-    for _attempt in range(max_retries + 1):
-        diag = torch.diag_embed(penalty * scale)
-        sub_rhs = rhs[pending] if prior is None else rhs[pending] + (penalty * scale)[:, None] * prior[pending]
-        factor, info = torch.linalg.cholesky_ex(gram[pending] + diag)
-        ok = info == 0
-        if ok.any():
-            solution[pending[ok]] = torch.cholesky_solve(sub_rhs[ok], factor[ok])
-        pending = pending[~ok]
-        if pending.numel() == 0:
-            return solution
-        scale *= 10.0
-        logger.warning(
-            "Cholesky failed for %d system(s); retrying with the ridge times %g", pending.numel(), scale
-        )
-    logger.warning("Cholesky failed after %d retries; solving %d system(s) by eigh", max_retries, pending.numel())
-    solution[pending] = _eigh_solve(gram[pending] + torch.diag_embed(penalty), penalized_rhs[pending], rcond)
-    return solution
+    factor = RidgeFactor(gram, penalty, solver=solver, rcond=rcond, max_retries=max_retries)
+    return factor.solve(rhs, prior)

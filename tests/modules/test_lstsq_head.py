@@ -244,3 +244,22 @@ def test_bad_accumulate_and_solve_input():
         grouped.accumulate(torch.ones(2, 3), torch.ones(2), action=torch.tensor([0, 2]))
     with pytest.raises(TypeError, match="integers"):
         grouped.accumulate(torch.ones(2, 3), torch.ones(2), action=torch.tensor([0.0, 1.0]))
+
+
+def test_targets_only_reuses_the_gram_and_matches_a_fresh_fit():
+    phi, y1, y2 = torch.randn(80, 6), torch.randn(80), torch.randn(80)
+    action = torch.randint(0, 3, (80,))
+    head = LstsqHead(in_features=6, out_features=3, per_output=True)
+    head.accumulate(phi, y1, action=action).solve_()
+    factor = head._factor
+    head.reset_targets_().accumulate(phi, y2, action=action, targets_only=True).solve_()
+    assert head._factor is factor  # same Gram: the factorisation was reused
+    fresh = LstsqHead(in_features=6, out_features=3, per_output=True).accumulate(phi, y2, action=action).solve_()
+    torch.testing.assert_close(head.beta, fresh.beta, rtol=1e-12, atol=1e-14)
+    head.accumulate(phi[:5], y2[:5], action=action[:5]).solve_()
+    assert head._factor is not factor  # the Gram changed: refactored
+
+
+def test_predict_with_an_explicit_beta():
+    head = LstsqHead(in_features=2, out_features=1, bias=False)
+    assert torch.equal(head.predict(torch.ones(3, 2), beta=torch.tensor([[1.0], [2.0]])), torch.full((3, 1), 3.0))

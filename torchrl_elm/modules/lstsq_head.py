@@ -14,7 +14,7 @@ from tensordict.utils import NestedKey
 from torch import Tensor
 
 from torchrl_elm import ridge_selection as rs
-from torchrl_elm.solvers import SOLVERS, SolverName, solve_normal_equations
+from torchrl_elm.solvers import SOLVERS, RidgeFactor, SolverName
 
 
 def _check_positive(name: str, value: float) -> float:
@@ -121,6 +121,17 @@ class LstsqHead(TensorDictModuleBase):
         self.register_buffer("group_weight", torch.zeros(groups, dtype=stats_dtype))
         self.register_buffer("total_weight", torch.zeros((), dtype=stats_dtype))
         self.register_buffer("selected_ridge", torch.full((), float("nan"), dtype=stats_dtype))
+        # Factor of the last solve, reused while the Gram is unchanged (fitted-Q iterations).
+        self._gram_version = 0
+        self._factor: tuple[tuple, RidgeFactor] | None = None
+
+    def _gram_changed(self) -> None:
+        self._gram_version += 1
+        self._factor = None
+
+    def _load_from_state_dict(self, *args, **kwargs) -> None:
+        super()._load_from_state_dict(*args, **kwargs)
+        self._gram_changed()
 
     @staticmethod
     def _check_ridge(ridge: float | str) -> float | str:
@@ -135,10 +146,10 @@ class LstsqHead(TensorDictModuleBase):
         return self.gram.dtype
 
     # ------------------------------------------------------------------ prediction
-    def predict(self, features: Tensor) -> Tensor:
-        """``(*batch, L) → (*batch, m)``, computed in the features' dtype."""
+    def predict(self, features: Tensor, beta: Tensor | None = None) -> Tensor:
+        """``(*batch, L) → (*batch, m)`` in the features' dtype, with ``beta`` (default: own β)."""
         self._check_features(features)
-        weight = self.beta.to(features.dtype)
+        weight = (self.beta if beta is None else beta).to(features.dtype)
         out = features @ weight[: self.in_features]
         return out + weight[self.in_features] if self.bias else out
 
@@ -190,8 +201,14 @@ class LstsqHead(TensorDictModuleBase):
         targets: Tensor,
         action: Tensor | None = None,
         weight: Tensor | None = None,
+        *,
+        targets_only: bool = False,
     ) -> LstsqHead:
         """Adds a chunk of ``(features, targets)`` to the sufficient statistics.
+
+        With ``targets_only=True`` only the target statistics (``rhs``, ``Σ w t²``) are added:
+        the Gram of these rows must already be in (see :meth:`reset_targets_`). Fitted-Q
+        iterations over fixed data use this to keep the Gram and its factor.
 
         Args:
             features: ``(*batch, L)`` floating point.
@@ -238,9 +255,13 @@ class LstsqHead(TensorDictModuleBase):
             phi, t = phi * root, t * root
         else:
             w = phi.new_ones(phi.shape[0])
-        self.total_weight += w.sum()
+        if not targets_only:
+            self.total_weight += w.sum()
+            self._gram_changed()
         if action is None:
-            if self.gram.shape[0] == 1:
+            if targets_only:
+                pass
+            elif self.gram.shape[0] == 1:
                 self.gram[0].addmm_(phi.T, phi)
             else:
                 self.gram.add_((phi.T @ phi).expand_as(self.gram))
@@ -250,21 +271,30 @@ class LstsqHead(TensorDictModuleBase):
             else:
                 self.rhs[0].addmm_(phi.T, t)
                 self.sq_targets.add_((t * t).sum())
-            self.group_weight.add_(w.sum())
+            if not targets_only:
+                self.group_weight.add_(w.sum())
             return self
         for k in torch.unique(index).tolist():
             rows = (index == k).nonzero().squeeze(-1)
             phi_k, t_k = phi[rows], t[rows]
-            self.gram[k].addmm_(phi_k.T, phi_k)
             self.rhs[k].addmm_(phi_k.T, t_k)
             self.sq_targets[k] += (t_k * t_k).sum()
-            self.group_weight[k] += w[rows].sum()
+            if not targets_only:
+                self.gram[k].addmm_(phi_k.T, phi_k)
+                self.group_weight[k] += w[rows].sum()
         return self
 
     def reset_stats(self) -> LstsqHead:
         """Forgets all accumulated data (β is kept)."""
         for buf in (self.gram, self.rhs, self.sq_targets, self.group_weight, self.total_weight):
             buf.zero_()
+        self._gram_changed()
+        return self
+
+    def reset_targets_(self) -> LstsqHead:
+        """Forgets the target statistics only, keeping the Gram (and its cached factor)."""
+        self.rhs.zero_()
+        self.sq_targets.zero_()
         return self
 
     def decay_stats_(self, factor: float) -> LstsqHead:
@@ -277,6 +307,7 @@ class LstsqHead(TensorDictModuleBase):
             raise ValueError(f"decay factor must be in (0, 1], got {factor!r}")
         for buf in (self.gram, self.rhs, self.sq_targets, self.group_weight, self.total_weight):
             buf.mul_(factor)
+        self._gram_changed()
         return self
 
     def all_reduce_stats_(self, group: dist.ProcessGroup | None = None) -> LstsqHead:
@@ -284,6 +315,7 @@ class LstsqHead(TensorDictModuleBase):
         if dist.is_available() and dist.is_initialized():
             for buf in (self.gram, self.rhs, self.sq_targets, self.group_weight, self.total_weight):
                 dist.all_reduce(buf, op=dist.ReduceOp.SUM, group=group)
+            self._gram_changed()
         return self
 
     # ------------------------------------------------------------------ solving
@@ -318,15 +350,12 @@ class LstsqHead(TensorDictModuleBase):
         if ridge == "gcv":
             ridge = self.select_ridge_(prior=use_prior)
         n = self.total_weight
+        key = (self._gram_version, float(ridge), solver, self.rcond, self.gram.device, self.gram.dtype)
+        if self._factor is None or self._factor[0] != key:
+            factor = RidgeFactor(self.gram / n, ridge * self._penalty_shape(), solver=solver, rcond=self.rcond)
+            self._factor = (key, factor)
         prior_stack = self._prior_stack() if use_prior else None
-        solution = solve_normal_equations(
-            self.gram / n,
-            self.rhs / n,
-            ridge * self._penalty_shape(),
-            solver=solver,
-            prior=prior_stack,
-            rcond=self.rcond,
-        )
+        solution = self._factor[1].solve(self.rhs / n, prior_stack)
         self.beta.copy_(solution[..., 0].T if self.per_output else solution[0])
         return self
 
