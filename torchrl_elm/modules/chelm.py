@@ -92,8 +92,11 @@ class CHELMEncoder(FeatureModule):
         else:
             raise TypeError(f"trunk must be an nn.Module or a path, got {type(trunk).__name__}")
         self.trunk = freeze_as_buffers(trunk).eval()
+        ref = next(self.trunk.buffers(), None)
         with torch.no_grad():
-            probe = self.trunk(torch.zeros(1, *self.in_shape))
+            probe = self.trunk(
+                torch.zeros(1, *self.in_shape, device=ref.device if ref is not None else None)
+            )
         if not isinstance(probe, Tensor) or probe.ndim < 2 or probe.shape[0] != 1:
             raise ValueError(
                 f"trunk must map (N, *in_shape) to an (N, ...) tensor, got {type(probe).__name__} "
