@@ -3,6 +3,20 @@
 from __future__ import annotations
 
 from torchrl_elm.modules.base import FeatureModule
+from torchrl_elm.modules.chelm import CHELMEncoder
+from torchrl_elm.modules.conv_trunk import ConvTrunk, pretrain_conv_trunk
+from torchrl_elm.modules.helm import HELMEncoder
+from torchrl_elm.modules.lrf import LRFEncoder
 from torchrl_elm.modules.lstsq_head import LstsqHead
+from torchrl_elm.modules.random_features import RandomFeatures
 
-__all__ = ["FeatureModule", "LstsqHead"]
+__all__ = [
+    "CHELMEncoder",
+    "ConvTrunk",
+    "FeatureModule",
+    "HELMEncoder",
+    "LRFEncoder",
+    "LstsqHead",
+    "RandomFeatures",
+    "pretrain_conv_trunk",
+]

@@ -174,7 +174,8 @@ class LstsqHead(TensorDictModuleBase):
             phi = torch.cat([phi, phi.new_ones(phi.shape[0], 1)], dim=1)
         return phi
 
-    def _action_index(self, action: Tensor, batch_shape: torch.Size) -> Tensor:
+    def action_index(self, action: Tensor, batch_shape: torch.Size) -> Tensor:
+        """Validates ``action`` (indices or one-hot) for ``batch_shape`` rows; returns flat indices."""
         if not isinstance(action, Tensor):
             raise TypeError(f"action must be a torch.Tensor, got {type(action).__name__}")
         m = self.out_features
@@ -227,7 +228,7 @@ class LstsqHead(TensorDictModuleBase):
         if action is not None:
             if not self.per_output:
                 raise ValueError("action= needs a head built with per_output=True")
-            index = self._action_index(action, batch_shape)
+            index = self.action_index(action, batch_shape)
             if targets.shape == (*batch_shape, 1):
                 targets = targets[..., 0]
             expected = tuple(batch_shape)
@@ -414,7 +415,7 @@ class LstsqHead(TensorDictModuleBase):
             return [(phi, t)]
         if action is None:
             return [(phi, t[:, k : k + 1]) for k in range(self.out_features)]
-        index = self._action_index(action, features.shape[:-1])
+        index = self.action_index(action, features.shape[:-1])
         return [(phi[index == k], t[index == k]) for k in range(self.out_features)]
 
     def extra_repr(self) -> str:

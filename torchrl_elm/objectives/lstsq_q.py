@@ -1,0 +1,292 @@
+"""LstsqQLoss: closed-form (fitted) Q-learning for value networks that end in an LstsqHead."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Literal, NamedTuple
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.utils import NestedKey
+from torch import Tensor, nn
+from torchrl.modules import QValueActor
+from torchrl.modules.tensordict_module.common import ensure_tensordict_compatible
+from torchrl.objectives import LossModule, ValueEstimators
+from torchrl.objectives.value import TD0Estimator
+
+from torchrl_elm.modules.lstsq_head import LstsqHead
+
+LstsqMode = Literal["fitted_q", "online"]
+
+
+class _Chunk(NamedTuple):
+    """Cached features and transition data of one chunk of the solve data."""
+
+    features: Tensor
+    next_features: Tensor
+    action: Tensor
+    transition: TensorDictBase  # reward / done / terminated (+ steps_to_next_obs), flat
+
+
+def _find_head(network: nn.Module) -> LstsqHead:
+    heads = [m for m in network.modules() if isinstance(m, LstsqHead)]
+    if len(heads) != 1:
+        raise ValueError(f"value_network must contain exactly one LstsqHead, found {len(heads)}")
+    if not heads[0].per_output:
+        raise ValueError("LstsqQLoss needs an LstsqHead built with per_output=True (statistics per action)")
+    return heads[0]
+
+
+class LstsqQLoss(LossModule):
+    """Q-learning whose output weights β are solved in closed form instead of by gradients.
+
+    ``solve_(data)`` forms the regression target of each taken action,
+    ``y = r + γ(1 − terminated)·max_a′ Q_target(s′, a′)`` (``double_dqn``: the target head
+    evaluated at the online head's argmax), through TorchRL's TD(0) estimator — so time-limit
+    truncation bootstraps and only true termination masks — accumulates the per-action normal
+    equations in the head and solves β. The target head is a frozen copy of β (``target_beta``),
+    synced every ``target_update_interval`` solves (TorchRL's ``HardUpdate`` only tracks
+    parameters that require grad, so the sync lives here).
+
+    Modes (ELM_SPEC §5.5):
+      * ``"fitted_q"``: ``data`` is the whole replay (or a large sample of it). The statistics are
+        rebuilt from it, then ``bellman_iterations`` rounds of targets → solve → target sync run
+        on the same features, reusing one factorisation of each action's Gram matrix.
+      * ``"online"``: ``data`` is a new batch; the statistics decay by ``decay`` and the batch is
+        added, then one solve.
+
+    ``forward(td)`` is pure: it returns ``loss_td`` (mean squared TD error of the taken actions
+    under the target head), ``td_error_rmse``, ``q_mean`` and ``target_mean``, and changes neither
+    the input nor any weight.
+
+    Args:
+        value_network: a ``QValueActor`` (or module writing ``action_value``) whose last stage is
+            a ``per_output`` :class:`LstsqHead`.
+        gamma: discount of the default TD(0) estimator (0 for bandit-like tasks).
+        double_dqn: double-Q targets.
+        mode: ``"fitted_q"`` or ``"online"``.
+        bellman_iterations: fitted-Q rounds per :meth:`solve_` (``"fitted_q"`` only).
+        target_update_interval: solves between target syncs.
+        decay: statistics decay per online solve, in (0, 1].
+        chunk_size: rows per forward pass when computing features.
+        action_space: passed to TorchRL when ``value_network`` is not a ``QValueActor``.
+
+    Examples:
+        >>> from tensordict.nn import TensorDictSequential
+        >>> from torchrl.data import OneHot
+        >>> from torchrl_elm.modules import LstsqHead, RandomFeatures
+        >>> net = QValueActor(TensorDictSequential(
+        ...     RandomFeatures(in_shape=4, num_features=32, seed=0),
+        ...     LstsqHead(in_features=32, out_features=2, per_output=True)), spec=OneHot(2))
+        >>> loss = LstsqQLoss(net, gamma=0.9)
+        >>> data = TensorDict({"observation": torch.randn(64, 4),
+        ...     "action": torch.nn.functional.one_hot(torch.randint(0, 2, (64,)), 2).bool(),
+        ...     "next": {"observation": torch.randn(64, 4), "reward": torch.randn(64, 1),
+        ...              "done": torch.zeros(64, 1, dtype=torch.bool),
+        ...              "terminated": torch.zeros(64, 1, dtype=torch.bool)}}, batch_size=[64])
+        >>> metrics = loss.solve_(data)
+        >>> sorted(loss(data).keys())
+        ['loss_td', 'q_mean', 'target_mean', 'td_error_rmse']
+    """
+
+    @dataclass
+    class _AcceptedKeys:
+        """Configurable tensordict keys.
+
+        Attributes:
+            value_target: where the estimator writes targets. Defaults to ``"value_target"``.
+            value: the chosen action value. Defaults to ``"chosen_action_value"``.
+            action_value: all action values. Defaults to ``"action_value"``.
+            action: the taken action (index or one-hot). Defaults to ``"action"``.
+            reward: reward, under ``"next"``. Defaults to ``"reward"``.
+            done: done flag, under ``"next"``. Defaults to ``"done"``.
+            terminated: termination flag, under ``"next"``. Defaults to ``"terminated"``.
+            steps_to_next_obs: multi-step discount exponent. Defaults to ``"steps_to_next_obs"``.
+        """
+
+        value_target: NestedKey = "value_target"
+        value: NestedKey = "chosen_action_value"
+        action_value: NestedKey = "action_value"
+        action: NestedKey = "action"
+        reward: NestedKey = "reward"
+        done: NestedKey = "done"
+        terminated: NestedKey = "terminated"
+        steps_to_next_obs: NestedKey = "steps_to_next_obs"
+
+    tensor_keys: _AcceptedKeys
+    default_keys = _AcceptedKeys
+    default_value_estimator = ValueEstimators.TD0
+    out_keys = ["loss_td", "td_error_rmse", "q_mean", "target_mean"]
+
+    def __init__(
+        self,
+        value_network: QValueActor | nn.Module,
+        *,
+        gamma: float = 0.99,
+        double_dqn: bool = False,
+        mode: LstsqMode = "fitted_q",
+        bellman_iterations: int = 5,
+        target_update_interval: int = 1,
+        decay: float = 0.99,
+        chunk_size: int = 2048,
+        action_space: str | None = None,
+    ) -> None:
+        super().__init__()
+        if mode not in ("fitted_q", "online"):
+            raise ValueError(f"mode must be 'fitted_q' or 'online', got {mode!r}")
+        if not 0.0 <= gamma <= 1.0:
+            raise ValueError(f"gamma must be in [0, 1], got {gamma!r}")
+        if not 0.0 < decay <= 1.0:
+            raise ValueError(f"decay must be in (0, 1], got {decay!r}")
+        for name, value in (
+            ("bellman_iterations", bellman_iterations),
+            ("target_update_interval", target_update_interval),
+            ("chunk_size", chunk_size),
+        ):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive int, got {value!r}")
+        self.value_network = ensure_tensordict_compatible(
+            module=value_network, wrapper_type=QValueActor, action_space=action_space
+        )
+        self.head = _find_head(self.value_network)
+        self.gamma = float(gamma)
+        self.double_dqn = bool(double_dqn)
+        self.mode = mode
+        self.bellman_iterations = bellman_iterations
+        self.target_update_interval = target_update_interval
+        self.decay = float(decay)
+        self.chunk_size = chunk_size
+        self.register_buffer("target_beta", self.head.beta.detach().clone())
+        self.register_buffer("num_solves", torch.zeros((), dtype=torch.long))
+        self.make_value_estimator()  # eagerly, so that state_dict keys do not depend on first use
+
+    # ------------------------------------------------------------------ TorchRL plumbing
+    def _forward_value_estimator_keys(self, **kwargs) -> None:
+        if self._value_estimator is not None:
+            self._value_estimator.set_keys(
+                value_target=self.tensor_keys.value_target,
+                value=self.tensor_keys.value,
+                reward=self.tensor_keys.reward,
+                done=self.tensor_keys.done,
+                terminated=self.tensor_keys.terminated,
+                steps_to_next_obs=self.tensor_keys.steps_to_next_obs,
+            )
+
+    def make_value_estimator(self, value_type: ValueEstimators | type | None = None, **hyperparams) -> LstsqQLoss:
+        """Builds the target estimator; only TD(0) fits the closed-form solve."""
+        if value_type is None:
+            value_type = self.default_value_estimator
+        if isinstance(value_type, ValueEstimators):
+            if value_type is not ValueEstimators.TD0:
+                raise ValueError(f"LstsqQLoss supports TD(0) targets only, got {value_type}")
+            value_type = TD0Estimator
+        if isinstance(value_type, type):
+            hyperparams = {"gamma": self.gamma, "value_network": None} | hyperparams
+        super().make_value_estimator(value_type, **hyperparams)
+        self._forward_value_estimator_keys()
+        return self
+
+    @property
+    def features_key(self) -> NestedKey:
+        return self.head.in_keys[0]
+
+    # ------------------------------------------------------------------ targets
+    def sync_target_(self) -> None:
+        """Copies the online β into the target head."""
+        self.target_beta.copy_(self.head.beta)
+
+    def _features(self, tensordict: TensorDictBase) -> Tensor:
+        """Runs the value network on a shallow copy and returns the head's input features."""
+        out = self.value_network(tensordict.clone(False))
+        return out.get(self.features_key)
+
+    def _chunks(self, data: TensorDictBase | Iterable[TensorDictBase]) -> Iterable[TensorDictBase]:
+        batches = [data] if isinstance(data, TensorDictBase) else data
+        for batch in batches:
+            if not isinstance(batch, TensorDictBase):
+                raise TypeError(f"solve data must be TensorDicts, got {type(batch).__name__}")
+            flat = batch.reshape(-1)
+            for start in range(0, flat.shape[0], self.chunk_size):
+                yield flat[start : start + self.chunk_size]
+
+    def _prepare_chunk(self, chunk: TensorDictBase) -> _Chunk:
+        keys = self.tensor_keys
+        for key in (keys.action, ("next", keys.reward), ("next", keys.done)):
+            if chunk.get(key, None) is None:
+                raise KeyError(f"solve data lacks the key {key!r} (present: {list(chunk.keys(True, True))})")
+        transition = TensorDict(batch_size=chunk.batch_size, device=chunk.device)
+        for key in (keys.reward, keys.done, keys.terminated):
+            if chunk.get(("next", key), None) is not None:
+                transition.set(("next", key), chunk.get(("next", key)))
+        if chunk.get(keys.steps_to_next_obs, None) is not None:
+            transition.set(keys.steps_to_next_obs, chunk.get(keys.steps_to_next_obs))
+        with torch.no_grad():
+            features = self._features(chunk)
+            next_features = self._features(chunk.get("next"))
+        action = self.head.action_index(chunk.get(keys.action), features.shape[:-1])
+        return _Chunk(features, next_features, action, transition)
+
+    def _targets(self, chunk: _Chunk) -> Tensor:
+        """TD(0) targets ``(N,)`` of the taken actions under the target head."""
+        q_next = self.head.predict(chunk.next_features, beta=self.target_beta)
+        if self.double_dqn:
+            greedy = self.head.predict(chunk.next_features).argmax(-1, keepdim=True)
+            next_value = q_next.gather(-1, greedy)
+        else:
+            next_value = q_next.max(-1, keepdim=True).values
+        transition = chunk.transition.clone(False)
+        reward = transition.get(("next", self.tensor_keys.reward))
+        target = self.value_estimator.value_estimate(transition, next_value=next_value.to(reward.dtype))
+        return target.reshape(-1)
+
+    # ------------------------------------------------------------------ loss and solve
+    def _metrics(self, chunks: list[_Chunk]) -> TensorDict:
+        errors, qs, targets = [], [], []
+        for chunk in chunks:
+            q = self.head.predict(chunk.features)
+            y = self._targets(chunk)
+            errors.append(y - q.gather(-1, chunk.action[:, None])[:, 0].to(y.dtype))
+            qs.append(q.reshape(-1))
+            targets.append(y)
+        err = torch.cat(errors)
+        mse = (err.double() ** 2).mean()
+        return TensorDict(
+            loss_td=mse.float(),
+            td_error_rmse=mse.sqrt().float(),
+            q_mean=torch.cat(qs).mean().float(),
+            target_mean=torch.cat(targets).mean().float(),
+        )
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        """TD-error metrics of ``tensordict`` under the current heads; pure, no weight changes."""
+        with torch.no_grad():
+            return self._metrics([self._prepare_chunk(c) for c in self._chunks(tensordict)])
+
+    def solve_(self, data: TensorDictBase | Iterable[TensorDictBase]) -> TensorDict:
+        """Closed-form update of β from ``data`` (see the class docstring); returns metrics."""
+        with torch.no_grad():
+            chunks = [self._prepare_chunk(c) for c in self._chunks(data)]
+            if not chunks:
+                raise ValueError("solve_ got no transitions")
+            head = self.head
+            if self.mode == "fitted_q":
+                head.reset_stats()
+                for iteration in range(self.bellman_iterations):
+                    if iteration:
+                        head.reset_targets_()
+                    for c in chunks:
+                        head.accumulate(c.features, self._targets(c), action=c.action, targets_only=iteration > 0)
+                    self._solve_and_maybe_sync()
+            else:
+                head.decay_stats_(self.decay)
+                for c in chunks:
+                    head.accumulate(c.features, self._targets(c), action=c.action)
+                self._solve_and_maybe_sync()
+            return self._metrics(chunks)
+
+    def _solve_and_maybe_sync(self) -> None:
+        self.head.solve_()
+        self.num_solves += 1
+        if int(self.num_solves) % self.target_update_interval == 0:
+            self.sync_target_()
