@@ -54,17 +54,27 @@ def gemm_rows(sizes_l, n, repeats):
         matmul_s, accumulate_s = [], []
         for _ in range(repeats):  # interleaved A B A B
             matmul_s.append(best_of(lambda a=a, b=b: torch.matmul(a, b), 1))
-            accumulate_s.append(best_of(lambda h=head, f=features, t=targets: h.accumulate(f, t), 1))
+            accumulate_s.append(
+                best_of(lambda h=head, f=features, t=targets: h.accumulate(f, t), 1)
+            )
         flops = 2.0 * n * width * width
         t_mm, t_acc = statistics.median(matmul_s), statistics.median(accumulate_s)
-        rows.append({
-            "N": n, "L": width, "dtype": "float64",
-            "matmul_seconds": t_mm, "accumulate_seconds": t_acc,
-            "matmul_gflops": flops / t_mm / 1e9, "accumulate_gflops": flops / t_acc / 1e9,
-            "gemm_efficiency": t_mm / t_acc,
-        })
-        print(f"gram  N={n:6d} L={width:5d}  matmul {flops / t_mm / 1e9:6.1f} GFLOP/s  "
-              f"accumulate {flops / t_acc / 1e9:6.1f} GFLOP/s  efficiency {t_mm / t_acc:6.1%}")
+        rows.append(
+            {
+                "N": n,
+                "L": width,
+                "dtype": "float64",
+                "matmul_seconds": t_mm,
+                "accumulate_seconds": t_acc,
+                "matmul_gflops": flops / t_mm / 1e9,
+                "accumulate_gflops": flops / t_acc / 1e9,
+                "gemm_efficiency": t_mm / t_acc,
+            }
+        )
+        print(
+            f"gram  N={n:6d} L={width:5d}  matmul {flops / t_mm / 1e9:6.1f} GFLOP/s  "
+            f"accumulate {flops / t_acc / 1e9:6.1f} GFLOP/s  efficiency {t_mm / t_acc:6.1%}"
+        )
     return rows
 
 
@@ -74,12 +84,23 @@ def solve_rows(sizes_l, actions, repeats):
         head = LstsqHead(in_features=width, out_features=actions, per_output=True)
         phi = torch.randn(2 * width, width)
         head.accumulate(phi, torch.randn(2 * width), action=torch.randint(0, actions, (2 * width,)))
-        secs = {s: best_of(lambda h=head, s=s: h.solve_(solver=s), repeats) for s in ("cholesky", "eigh")}
+        secs = {
+            s: best_of(lambda h=head, s=s: h.solve_(solver=s), repeats)
+            for s in ("cholesky", "eigh")
+        }
         gcv = best_of(lambda h=head: h.select_ridge_(), max(1, repeats // 2))
-        rows.append({"L": width, "actions": actions, **{f"solve_{k}_seconds": v for k, v in secs.items()},
-                     "gcv_select_seconds": gcv})
-        print(f"solve L={width:5d} A={actions}  cholesky {secs['cholesky']:.4f} s  eigh {secs['eigh']:.4f} s  "
-              f"gcv grid {gcv:.4f} s")
+        rows.append(
+            {
+                "L": width,
+                "actions": actions,
+                **{f"solve_{k}_seconds": v for k, v in secs.items()},
+                "gcv_select_seconds": gcv,
+            }
+        )
+        print(
+            f"solve L={width:5d} A={actions}  cholesky {secs['cholesky']:.4f} s  eigh {secs['eigh']:.4f} s  "
+            f"gcv grid {gcv:.4f} s"
+        )
     return rows
 
 
@@ -103,11 +124,19 @@ def main() -> None:
     n = 2048 if args.quick else 8192
     repeats = 2 if args.quick else 5
     result = {
-        "machine": {"cpu": cpu_model(), "threads": torch.get_num_threads(), "torch": torch.__version__},
+        "machine": {
+            "cpu": cpu_model(),
+            "threads": torch.get_num_threads(),
+            "torch": torch.__version__,
+        },
         "date": time.strftime("%Y-%m-%d"),
         "gram": gemm_rows(sizes_l, n, repeats),
         "solve": solve_rows([128, 512] if args.quick else [256, 512, 1024, 2048], 4, repeats),
-        "accumulate_vs_n": accumulate_vs_n(256 if args.quick else 1024, [1024, 4096] if args.quick else [1024, 8192, 65536], repeats),
+        "accumulate_vs_n": accumulate_vs_n(
+            256 if args.quick else 1024,
+            [1024, 4096] if args.quick else [1024, 8192, 65536],
+            repeats,
+        ),
     }
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
