@@ -14,7 +14,7 @@ import torch
 from torch import Tensor
 
 RidgeSelection = Literal["gcv", "loo"]
-DEFAULT_RIDGE_GRID: tuple[float, ...] = tuple(10.0**e for e in torch.arange(-7.0, 2.5, 0.5).tolist())
+DEFAULT_RIDGE_GRID: tuple[float, ...] = tuple(10.0**e for e in torch.arange(-10.0, 2.5, 0.5).tolist())
 
 
 @dataclass
