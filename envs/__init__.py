@@ -9,7 +9,7 @@ Examples:
     >>> import gymnasium
     >>> env = gymnasium.make("envs:torchrl_elm/Maze-v0", size=9)
     >>> obs, info = env.reset(seed=0)
-    >>> obs.shape, obs.dtype.name, info["is_success"]
+    >>> obs.shape, obs.dtype.name, bool(info["is_success"])
     ((64, 64, 3), 'uint8', False)
     >>> env.unwrapped.q_star(0.95).shape  # exact oracle, through the wrapper stack
     (4,)

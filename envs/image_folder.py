@@ -33,8 +33,9 @@ def load_image_folder(
             image file cannot be decoded; the message names the path and what was expected.
 
     Examples:
-        >>> names, images = load_image_folder("data/rps", 64, ("rock", "paper", "scissors"))
-        ... # doctest: +SKIP
+        >>> names, images = load_image_folder("rps", 64, ("rock", "paper", "scissors"))  # doctest: +SKIP
+        >>> images[0].shape  # doctest: +SKIP
+        (120, 64, 64, 3)
     """
     return _load(str(root), int(image_size), None if classes is None else tuple(classes))
 

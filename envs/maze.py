@@ -137,7 +137,7 @@ class MazeEnv(PixelEnv):
         >>> import envs, gymnasium
         >>> env = gymnasium.make("torchrl_elm/Maze-v0", size=5)
         >>> obs, info = env.reset(seed=0)
-        >>> obs.shape, info["is_success"]
+        >>> obs.shape, bool(info["is_success"])
         ((64, 64, 3), False)
         >>> best = env.unwrapped.optimal_actions()[0]
         >>> obs, reward, terminated, truncated, info = env.step(best)

@@ -127,8 +127,9 @@ class ObjectSortingEnv(PixelEnv):
         >>> import envs, gymnasium
         >>> env = gymnasium.make("torchrl_elm/ObjectSorting-v0", sort_by="color", n_classes=3)
         >>> obs, info = env.reset(seed=0)
-        >>> env.unwrapped.optimal_actions()  # the bin of the object's colour
-        [1]
+        >>> item = env.unwrapped.get_state().item
+        >>> env.unwrapped.optimal_actions() == [item.color]  # the bin of the object's colour
+        True
     """
 
     def __init__(

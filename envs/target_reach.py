@@ -92,7 +92,7 @@ class TargetReachEnv(PixelEnv):
         >>> import envs, gymnasium
         >>> env = gymnasium.make("torchrl_elm/TargetReach-v0", links=3)
         >>> obs, info = env.reset(seed=0)
-        >>> env.action_space.n
+        >>> int(env.action_space.n)
         7
         >>> env.unwrapped.q_star(0.9).shape
         (7,)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import pickle
 
 import gymnasium as gym
 import numpy as np
@@ -131,9 +132,13 @@ def test_gymnasium_vector_env(env_id):
 
 
 def test_torchrl_parallel_env():
-    env = ParallelEnv(2, functools.partial(make_torchrl_env, "torchrl_elm/Maze-v0", size=5))
+    # fork keeps the test short (spawn re-imports torch in each worker: ~10 s on 2 cores)
+    make = functools.partial(make_torchrl_env, "torchrl_elm/Maze-v0", size=5)
+    assert pickle.loads(pickle.dumps(make)).func is make_torchrl_env  # spawn-safe constructor
+    env = ParallelEnv(2, make, mp_start_method="fork")
     try:
-        td = env.rollout(3)
+        env.set_seed(0)
+        td = env.rollout(3, break_when_any_done=False)
         assert td["pixels"].shape == (2, 3, 64, 64, 3)
         assert td["next", "is_success"].shape == (2, 3)
     finally:
