@@ -17,7 +17,7 @@ from torchrl.envs.utils import check_env_specs
 
 import envs
 from envs.torchrl_env import make_torchrl_env
-from tests.envs.conftest import ENV_IDS, make
+from tests.envs.helpers import ENV_IDS, make
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from gymnasium.envs.registration import load_env_creator
 
-from tests.envs.conftest import ENV_IDS, make
+from tests.envs.helpers import ENV_IDS, make
 
 BAD_KWARGS = [
     ("torchrl_elm/Maze-v0", {"size": 4}, ValueError, "size must be in"),

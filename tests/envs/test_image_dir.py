@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from envs.image_folder import load_image_folder
-from tests.envs.conftest import make, write_image_folder
+from tests.envs.helpers import make, write_image_folder
 
 
 def _matches_class(obs: np.ndarray, images: np.ndarray) -> bool:

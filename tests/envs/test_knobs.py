@@ -7,7 +7,7 @@ import pytest
 
 from envs.maze import generate_maze
 from envs.slide_puzzle import goal_state
-from tests.envs.conftest import make
+from tests.envs.helpers import make
 
 
 def _starts(env, n=20):

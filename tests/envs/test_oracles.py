@@ -11,7 +11,7 @@ import pytest
 
 from envs.slide_puzzle import exact_distances, limited_distances
 from envs.target_reach import TargetReachEnv
-from tests.envs.conftest import ENV_IDS, make
+from tests.envs.helpers import ENV_IDS, make
 
 SETTINGS = [(env_id, {}) for env_id in ENV_IDS] + [
     ("torchrl_elm/TargetReach-v0", {"links": 3, "joint_steps": 36, "success_radius": 0.05}),
