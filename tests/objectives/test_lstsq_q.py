@@ -190,3 +190,10 @@ def test_bad_arguments_and_data():
         loss.solve_([torch.zeros(3)])
     with pytest.raises(ValueError, match="no transitions"):
         loss.solve_([])
+
+
+def test_tied_one_hot_actions_count_as_the_first_hot_entry_like_the_env():
+    loss = LstsqQLoss(make_actor(num_actions=3), gamma=0.0, bellman_iterations=1)
+    data = make_data(n=4, num_actions=3)
+    data["action"] = torch.tensor([[1, 1, 0], [0, 1, 1], [0, 0, 1], [1, 0, 0]]).bool()
+    assert loss._prepare_chunk(data).action.tolist() == [0, 1, 2, 0]

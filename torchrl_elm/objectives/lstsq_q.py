@@ -224,7 +224,12 @@ class LstsqQLoss(LossModule):
         with torch.no_grad():
             features = self._features(chunk)
             next_features = self._features(chunk.get("next"))
-        action = self.head.action_index(chunk.get(keys.action), features.shape[:-1])
+        action = chunk.get(keys.action)
+        if action.shape == (*features.shape[:-1], self.head.out_features) and self.head.out_features > 1:
+            # One-hot from TorchRL. QValueModule marks every tied maximum; the env executes the
+            # first one (OneHot.to_numpy takes the argmax), so that is the action taken.
+            action = action.to(torch.long).argmax(-1)
+        action = self.head.action_index(action, features.shape[:-1])
         return _Chunk(features, next_features, action, transition)
 
     def _targets(self, chunk: _Chunk) -> Tensor:

@@ -1,0 +1,91 @@
+"""CLI smoke runs for every model (in-process, tiny budgets), checkpoint round trip, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import yaml
+
+from torchrl_elm.cli import main
+
+TINY = ["--set", "frames=120", "--set", "frames_per_batch=40", "--set", "init_random_frames=40",
+        "--set", "encoder_fit_frames=40", "--set", "eval_interval=80", "--set", "eval_episodes=2",
+        "--set", "bellman_iterations=2", "--set", "progress=false"]
+TINY_MODELS = {
+    "elm": ["--set", "model_kwargs.num_features=32"],
+    "helm": ["--set", "model_kwargs.hidden_sizes=[16]", "--set", "model_kwargs.num_features=32"],
+    "lrf": ["--set", "model_kwargs.num_maps=2"],
+    "chelm": ["--set", "model_kwargs.helm.hidden_sizes=[16]", "--set", "model_kwargs.helm.num_features=32"],
+}
+SUMMARY_KEYS = {"env", "model", "seed", "frames", "train_seconds", "eval_episodes", "eval_return_mean",
+                "eval_return_std", "eval_success_rate", "threshold", "solve_frames", "solve_seconds"}
+
+
+@pytest.mark.parametrize("model", list(TINY_MODELS))
+def test_train_every_model_on_a_pixel_maze_then_eval_reproduces_it(model, tmp_path, capsys):
+    out = tmp_path / model
+    argv = ["train", "--env", "torchrl_elm/Maze-v0", "--model", model, "--out", str(out), "--seed", "3",
+            "--set", "env_kwargs.size=5", "--set", "image_size=16", *TINY, *TINY_MODELS[model]]
+    assert main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert SUMMARY_KEYS <= set(summary)
+    assert summary["model"] == model and summary["frames"] == 120 and summary["threshold"] == 0.9
+    assert 0.0 <= summary["eval_success_rate"] <= 1.0
+    resolved = yaml.safe_load((out / "config.yaml").read_text())
+    assert resolved["model"] == model and resolved["seed"] == 3 and resolved["env_kwargs"] == {"size": 5}
+    assert "results:" in capsys.readouterr().out
+    assert main(["eval", "--checkpoint", str(out), "--video", str(out / "greedy.gif")]) == 0
+    evaluation = json.loads(capsys.readouterr().out)
+    assert evaluation["return_mean"] == pytest.approx(summary["eval_return_mean"], abs=0)
+    assert evaluation["success_rate"] == pytest.approx(summary["eval_success_rate"], abs=0)
+    assert (out / "greedy.gif").stat().st_size > 0
+
+
+def test_vector_env_with_a_yaml_config(tmp_path, capsys):
+    config = tmp_path / "cartpole.yaml"
+    config.write_text(yaml.safe_dump({"env": "CartPole-v1", "model": "elm", "threshold": 475.0,
+                                      "model_kwargs": {"num_features": 16}}))
+    assert main(["train", "--config", str(config), "--out", str(tmp_path / "run"), *TINY]) == 0
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["env"] == "CartPole-v1" and summary["eval_success_rate"] is None
+    assert summary["threshold"] == 475.0
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["train", "--env", "NoSuchEnv-v9"], "unknown or unusable env id 'NoSuchEnv-v9'"),
+        (["train", "--set", "bogus=1"], "unknown config key 'bogus'"),
+        (["train", "--set", "frames=many"], "frames must be an integer, got 'many'"),
+        (["train", "--set", "ridge=-1"], "ridge must be > 0"),
+        (["train", "--set", "noequals"], "--set expects KEY=VALUE"),
+        (["train", "--env", "CartPole-v1", "--obs-key", "pixels", "--set", "model=elm"],
+         "observation key 'pixels' does not exist"),
+        (["train", "--env", "Pendulum-v1", "--set", "model=elm"], "continuous action space"),
+        (["train", "--config", "/no/such/file.yaml"], "config file not found"),
+        (["eval", "--checkpoint", "/no/such/run"], "no checkpoint at"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_code_2(argv, message, capsys, tmp_path):
+    argv = [*argv, "--out", str(tmp_path / "x")] if argv[0] == "train" else argv
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_unknown_model_is_rejected_by_argparse(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["train", "--model", "transformer"])
+    assert info.value.code == 2
+    assert "invalid choice: 'transformer'" in capsys.readouterr().err
+
+
+def test_continuous_actions_through_action_discretizer(tmp_path):
+    out = tmp_path / "pendulum"
+    argv = ["train", "--env", "Pendulum-v1", "--model", "elm", "--out", str(out), "--set", "discretize=5", *TINY,
+            *TINY_MODELS["elm"]]
+    assert main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["threshold"] is None and summary["solve_frames"] is None

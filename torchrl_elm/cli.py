@@ -1,0 +1,90 @@
+"""The ``torchrl-elm`` command line: ``train`` an agent, ``eval`` a checkpoint.
+
+Examples:
+    torchrl-elm train --env torchrl_elm/Maze-v0 --model helm --frames 5000 --out runs/maze
+    torchrl-elm eval --checkpoint runs/maze --episodes 20 --video runs/maze/greedy.gif
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from torchrl_elm.config import MODELS, ConfigError, load_config
+
+EXIT_USAGE = 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="torchrl-elm", description="Closed-form ELM Q-learning on TorchRL.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    train = sub.add_parser("train", help="train an agent and write summary.json, config.yaml, checkpoint.pt")
+    train.add_argument("--env", help="Gymnasium id, e.g. torchrl_elm/Maze-v0 or CartPole-v1")
+    train.add_argument("--from-pixels", action="store_true", default=None, help="observe env.render() frames")
+    train.add_argument("--obs-key", help="observation key the encoder reads")
+    train.add_argument("--model", choices=MODELS, help="feature extractor")
+    train.add_argument("--frames", type=int, help="total environment frames")
+    train.add_argument("--seed", type=int, help="seed of env, encoder and exploration")
+    train.add_argument("--threshold", type=float, help="eval return counted as solved (default: env spec)")
+    train.add_argument("--stop-on-solve", action="store_true", default=None, help="stop once solved")
+    train.add_argument("--out", help="output folder")
+    train.add_argument("--logger", choices=("csv", "tensorboard", "wandb", "none"))
+    train.add_argument("--device", choices=("cpu", "cuda"))
+    train.add_argument("--config", help="YAML file of TrainConfig fields (a recipe)")
+    train.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                       help="override any config field, e.g. --set ridge=0.01 --set model_kwargs.num_features=512")
+    evaluate = sub.add_parser("eval", help="evaluate a checkpoint greedily on the run's evaluation seeds")
+    evaluate.add_argument("--checkpoint", required=True, help="run folder or checkpoint.pt")
+    evaluate.add_argument("--episodes", type=int, help="number of episodes (default: the run's eval_episodes)")
+    evaluate.add_argument("--video", help="write the first episode to FILE.gif or FILE.mp4")
+    return parser
+
+
+def _train(args: argparse.Namespace) -> int:
+    from torchrl_elm.train import train
+
+    cfg = load_config(
+        args.config,
+        args.overrides,
+        env=args.env,
+        from_pixels=args.from_pixels,
+        obs_key=args.obs_key,
+        model=args.model,
+        frames=args.frames,
+        seed=args.seed,
+        threshold=args.threshold,
+        stop_on_solve=args.stop_on_solve,
+        out=args.out,
+        logger=args.logger,
+        device=args.device,
+    )
+    summary = train(cfg)
+    print(json.dumps(summary, indent=2))
+    print(f"results: {summary['out']}/summary.json, config.yaml, checkpoint.pt")
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from torchrl_elm.agent_io import evaluate_checkpoint
+
+    if args.episodes is not None and args.episodes < 1:
+        raise ConfigError(f"--episodes must be >= 1, got {args.episodes}")
+    result = evaluate_checkpoint(args.checkpoint, episodes=args.episodes, video=args.video)
+    print(json.dumps(result, indent=2))
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``torchrl-elm`` and ``python -m torchrl_elm``; returns the exit code."""
+    args = _parser().parse_args(argv)
+    try:
+        return _train(args) if args.command == "train" else _eval(args)
+    except (ConfigError, FileNotFoundError, ImportError, ValueError, TypeError) as err:
+        print(f"torchrl-elm: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

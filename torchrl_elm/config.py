@@ -1,0 +1,260 @@
+"""The typed configuration of one training run, with YAML files and ``--set KEY=VALUE`` overrides."""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, get_args, get_origin, get_type_hints
+
+import torch
+import yaml
+
+ModelName = Literal["elm", "helm", "lrf", "chelm"]
+MODELS: tuple[str, ...] = get_args(ModelName)
+LoggerName = Literal["csv", "tensorboard", "wandb", "none"]
+
+
+class ConfigError(ValueError):
+    """A configuration value or key is invalid (the CLI prints it as one line, exit code 2)."""
+
+
+@dataclass
+class TrainConfig:
+    """Everything a training run of closed-form Q-learning reads; one line per field."""
+
+    env: str = "torchrl_elm/Maze-v0"
+    """Gymnasium id (``module:EnvId`` works too); ids of this project's ``envs`` need no prefix."""
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Keyword arguments of ``gymnasium.make`` (difficulty knobs)."""
+    from_pixels: bool = False
+    """Observe ``env.render()`` instead of the env's own observation (for vector-state envs)."""
+    obs_key: str | None = None
+    """Observation key the encoder reads; None picks ``pixels`` or ``observation``."""
+    image_size: int = 32
+    """Pixel observations are resized to ``image_size`` × ``image_size``."""
+    grayscale: bool = False
+    """Convert pixel observations to one channel."""
+    frame_stack: int = 1
+    """Number of stacked frames (CatFrames) for tasks where history matters."""
+    discretize: int | None = None
+    """Bins per dimension for continuous action spaces (TorchRL's ActionDiscretizer)."""
+
+    model: ModelName = "helm"
+    """Feature extractor: ``elm`` (random features), ``helm``, ``lrf`` or ``chelm``."""
+    model_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Constructor arguments of the encoder (override the per-model defaults)."""
+    encoder_fit_frames: int = 1000
+    """Random frames the learned encoders (helm, chelm) are fitted on before Q-learning."""
+
+    ridge: float = 1e-3
+    """Ridge λ of the head, relative to the normalised Gram matrix G/n."""
+    prior: bool = False
+    """Solve towards the previous β (LS-DQN prior) instead of 0."""
+    gamma: float = 0.95
+    """Discount factor (0 for bandit-like tasks)."""
+    double_dqn: bool = False
+    """Double-Q targets."""
+    loss_mode: Literal["fitted_q", "online"] = "fitted_q"
+    """Fitted-Q over the replay at every solve, or online with decayed statistics."""
+    bellman_iterations: int = 10
+    """Fitted-Q rounds per solve."""
+    decay: float = 0.99
+    """Statistics decay per solve in online mode."""
+    solve_sample_size: int | None = None
+    """Transitions sampled from the replay per solve; None uses the whole replay."""
+
+    frames: int = 20_000
+    """Total environment frames of training."""
+    frames_per_batch: int = 500
+    """Frames collected between two solves."""
+    init_random_frames: int = 1000
+    """Frames of the uniform random policy before the first solve."""
+    buffer_size: int = 100_000
+    """Replay buffer capacity in transitions."""
+    eps_start: float = 1.0
+    """Initial ε of ε-greedy exploration."""
+    eps_end: float = 0.05
+    """Final ε."""
+    eps_frames: int = 10_000
+    """Frames over which ε decays linearly."""
+
+    eval_interval: int = 2000
+    """Frames between greedy evaluations."""
+    eval_episodes: int = 10
+    """Greedy episodes per evaluation, on seeds disjoint from training."""
+    threshold: float | None = None
+    """Mean evaluation return counted as solved; None uses the env's ``reward_threshold``."""
+    stop_on_solve: bool = False
+    """Stop training at the first evaluation that reaches the threshold."""
+
+    seed: int = 0
+    """Seed of the env, the encoder's random weights and exploration."""
+    device: Literal["cpu", "cuda"] = "cpu"
+    """Device of the encoder, head and solve."""
+    logger: LoggerName = "csv"
+    """TorchRL logger backend."""
+    out: str | None = None
+    """Output folder; None uses ``runs/<env>-<model>-s<seed>``."""
+    progress: bool = True
+    """Show a tqdm progress bar."""
+    threads: int | None = 1
+    """torch intra-op threads (1 avoids OpenMP oversubscription on shared CPUs); None keeps torch's."""
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    def output_dir(self) -> Path:
+        """The run folder (``out`` or a name built from env, model and seed)."""
+        if self.out:
+            return Path(self.out)
+        name = re.sub(r"[^A-Za-z0-9_.-]+", "_", self.env.split(":")[-1].split("/")[-1])
+        return Path("runs") / f"{name}-{self.model}-s{self.seed}"
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+def _fields() -> dict[str, Any]:
+    return get_type_hints(TrainConfig)
+
+
+def _check_type(name: str, value: Any, hint: Any) -> Any:
+    """Coerces YAML/CLI values to the field's type or raises a ConfigError naming the field."""
+    origin, args = get_origin(hint), get_args(hint)
+    if origin is Literal:
+        if value not in args:
+            raise ConfigError(f"{name} must be one of {list(args)}, got {value!r}")
+        return value
+    if args and type(None) in args:  # Optional[X]
+        if value is None or (isinstance(value, str) and value.lower() in ("none", "null")):
+            return None
+        return _check_type(name, value, next(a for a in args if a is not type(None)))
+    if hint is bool:
+        if isinstance(value, bool):
+            return value
+        raise ConfigError(f"{name} must be true or false, got {value!r}")
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{name} must be an integer, got {value!r}")
+        return value
+    if hint is float:
+        if isinstance(value, str):  # YAML 1.1 reads "1e-3" (no dot) as a string
+            try:
+                value = float(value)
+            except ValueError:
+                pass
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{name} must be a number, got {value!r}")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{name} must be a string, got {value!r}")
+        return value
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"{name} must be a mapping, got {value!r}")
+        return value
+    return value
+
+
+def validate(cfg: TrainConfig) -> None:
+    """Checks types and ranges of every field; raises ConfigError naming the first bad one."""
+    for name, hint in _fields().items():
+        setattr(cfg, name, _check_type(name, getattr(cfg, name), hint))
+    positive = ("image_size", "frame_stack", "frames", "frames_per_batch", "buffer_size",
+                "eps_frames", "eval_interval", "eval_episodes", "bellman_iterations")
+    for name in positive:
+        if getattr(cfg, name) < 1:
+            raise ConfigError(f"{name} must be >= 1, got {getattr(cfg, name)!r}")
+    for name in ("init_random_frames", "encoder_fit_frames"):
+        if getattr(cfg, name) < 0:
+            raise ConfigError(f"{name} must be >= 0, got {getattr(cfg, name)!r}")
+    if cfg.ridge <= 0:
+        raise ConfigError(f"ridge must be > 0, got {cfg.ridge!r}")
+    if not 0 <= cfg.gamma <= 1:
+        raise ConfigError(f"gamma must be in [0, 1], got {cfg.gamma!r}")
+    if not 0 < cfg.decay <= 1:
+        raise ConfigError(f"decay must be in (0, 1], got {cfg.decay!r}")
+    for name in ("eps_start", "eps_end"):
+        if not 0 <= getattr(cfg, name) <= 1:
+            raise ConfigError(f"{name} must be in [0, 1], got {getattr(cfg, name)!r}")
+    if cfg.discretize is not None and cfg.discretize < 2:
+        raise ConfigError(f"discretize must be >= 2 bins, got {cfg.discretize!r}")
+    if cfg.threads is not None and cfg.threads < 1:
+        raise ConfigError(f"threads must be >= 1, got {cfg.threads!r}")
+    if cfg.device == "cuda" and not torch.cuda.is_available():
+        raise ConfigError("device 'cuda' requested but torch.cuda.is_available() is False")
+    if cfg.solve_sample_size is not None and cfg.solve_sample_size < 1:
+        raise ConfigError(f"solve_sample_size must be >= 1, got {cfg.solve_sample_size!r}")
+
+
+def _unknown_key(key: str) -> ConfigError:
+    close = difflib.get_close_matches(key, list(_fields()), n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return ConfigError(f"unknown config key {key!r}{hint}")
+
+
+def parse_override(item: str) -> tuple[list[str], Any]:
+    """Parses ``KEY=VALUE`` (``KEY`` may be dotted into a dict field); VALUE is read as YAML."""
+    if "=" not in item:
+        raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+    key, raw = item.split("=", 1)
+    path = key.strip().split(".")
+    if path[0] not in _fields():
+        raise _unknown_key(path[0])
+    if len(path) > 1 and get_origin(_fields()[path[0]]) is not dict:
+        raise ConfigError(f"{path[0]} is not a mapping; cannot set {key!r}")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError as err:
+        raise ConfigError(f"cannot parse the value of {key!r}: {raw!r}") from err
+    return path, value
+
+
+def load_config(
+    path: str | Path | None = None,
+    overrides: list[str] | tuple[str, ...] = (),
+    **values: Any,
+) -> TrainConfig:
+    """Builds a TrainConfig from a YAML file, keyword values, then ``KEY=VALUE`` overrides.
+
+    Examples:
+        >>> load_config(overrides=["model=elm", "model_kwargs.num_features=64"]).model_kwargs
+        {'num_features': 64}
+    """
+    data: dict[str, Any] = {}
+    if path is not None:
+        file = Path(path)
+        if not file.is_file():
+            raise ConfigError(f"config file not found: {str(file)!r}")
+        try:
+            loaded = yaml.safe_load(file.read_text()) or {}
+        except yaml.YAMLError as err:
+            raise ConfigError(f"config file {str(file)!r} is not valid YAML: {err}") from err
+        if not isinstance(loaded, dict):
+            raise ConfigError(f"config file {str(file)!r} must hold a mapping, got {type(loaded).__name__}")
+        data.update(loaded)
+    data.update({k: v for k, v in values.items() if v is not None})
+    for item in overrides:
+        keys, value = parse_override(item)
+        if len(keys) == 1:
+            data[keys[0]] = value
+        else:
+            target = data.setdefault(keys[0], {})
+            if not isinstance(target, dict):
+                raise ConfigError(f"{keys[0]} must be a mapping, got {target!r}")
+            for k in keys[1:-1]:
+                target = target.setdefault(k, {})
+            target[keys[-1]] = value
+    for key in data:
+        if key not in _fields():
+            raise _unknown_key(key)
+    return TrainConfig(**data)
+
+
+def save_config(cfg: TrainConfig, path: str | Path) -> None:
+    """Writes the fully resolved config as YAML."""
+    Path(path).write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))

@@ -1,0 +1,97 @@
+"""Greedy evaluation of a policy on seeds disjoint from training."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from tensordict.nn import TensorDictModuleBase
+from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
+
+EVAL_SEED_OFFSET = 1_000_000
+"""Evaluation seeds are ``EVAL_SEED_OFFSET + 1000 * train_seed + episode``: never a training seed."""
+
+
+def eval_seeds(train_seed: int, episodes: int) -> list[int]:
+    """The evaluation seeds of a run trained with ``train_seed``."""
+    return [EVAL_SEED_OFFSET + 1000 * train_seed + i for i in range(episodes)]
+
+
+@dataclass
+class EvalResult:
+    """Per-episode returns, lengths and (where the env reports it) success of a greedy evaluation."""
+
+    returns: list[float]
+    lengths: list[int]
+    successes: list[bool] | None
+    frames: list[np.ndarray] = field(default_factory=list, repr=False)
+
+    @property
+    def return_mean(self) -> float:
+        return float(np.mean(self.returns))
+
+    @property
+    def return_std(self) -> float:
+        return float(np.std(self.returns))
+
+    @property
+    def success_rate(self) -> float | None:
+        return None if self.successes is None else float(np.mean(self.successes))
+
+    def as_metrics(self) -> dict[str, float]:
+        metrics = {"return_mean": self.return_mean, "return_std": self.return_std,
+                   "episode_length": float(np.mean(self.lengths))}
+        if self.successes is not None:
+            metrics["success_rate"] = self.success_rate
+        return metrics
+
+
+def _frame(image: torch.Tensor) -> np.ndarray:
+    """A (C, H, W) float or (H, W, C) uint8 observation as an (H, W, 3) uint8 picture."""
+    if image.dtype != torch.uint8:
+        image = (image.clamp(0, 1) * 255).round().to(torch.uint8)
+    if image.shape[0] in (1, 3) and image.ndim == 3 and image.shape[-1] not in (1, 3):
+        image = image.permute(1, 2, 0)
+    image = image[..., -3:] if image.shape[-1] >= 3 else image[..., -1:].expand(*image.shape[:-1], 3)
+    return image.cpu().numpy()
+
+
+def evaluate(
+    policy: TensorDictModuleBase,
+    env: EnvBase,
+    *,
+    seeds: list[int],
+    obs_key: str | None = None,
+    record_first: bool = False,
+    max_steps: int = 100_000,
+) -> EvalResult:
+    """Runs one deterministic episode per seed and collects returns and success.
+
+    Args:
+        policy: the greedy actor (exploration modules are switched off by
+            ``ExplorationType.DETERMINISTIC``).
+        env: a TorchRL env; it is re-seeded for every episode.
+        seeds: one seed per episode.
+        obs_key: the image key to record when ``record_first`` is set.
+        record_first: keep the observations of the first episode as video frames.
+        max_steps: safety cap on episode length (the env's own time limit normally ends it).
+    """
+    returns, lengths, successes = [], [], []
+    frames: list[np.ndarray] = []
+    with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+        for i, seed in enumerate(seeds):
+            env.set_seed(seed)
+            td = env.rollout(max_steps, policy, break_when_any_done=True, auto_cast_to_device=True)
+            returns.append(float(td["next", "reward"].sum()))
+            lengths.append(int(td.shape[-1]))
+            success = td.get(("next", "is_success"), None)
+            if success is not None:
+                successes.append(bool(success[-1]))
+            if record_first and i == 0 and obs_key is not None:
+                frames = [_frame(img) for img in td[obs_key]] + [_frame(td["next", obs_key][-1])]
+    result = EvalResult(returns, lengths, successes if len(successes) == len(seeds) else None, frames)
+    if not all(math.isfinite(r) for r in returns):
+        raise ValueError(f"evaluation produced non-finite returns: {returns}")
+    return result
