@@ -46,6 +46,8 @@ class TrainConfig:
     """Feature extractor: ``elm`` (random features), ``helm``, ``lrf`` or ``chelm``."""
     model_kwargs: dict[str, Any] = field(default_factory=dict)
     """Constructor arguments of the encoder (override the per-model defaults)."""
+    standardize: bool = True
+    """Standardise every input element (pixel or state entry) by the warm-up frames' mean and std."""
     encoder_fit_frames: int = 1000
     """Random frames the learned encoders (helm, chelm) are fitted on before Q-learning."""
 

@@ -33,12 +33,13 @@ from torchrl_elm.modules import (
     LRFEncoder,
     LstsqHead,
     RandomFeatures,
+    Standardized,
 )
 from torchrl_elm.objectives import LstsqQLoss
 from torchrl_elm.transforms import Resize
 
 MODEL_DEFAULTS: dict[str, dict[str, Any]] = {
-    "elm": {"num_features": 1024, "activation": "tanh", "standardize": True},
+    "elm": {"num_features": 1024, "activation": "tanh"},
     "helm": {"hidden_sizes": (256, 256), "num_features": 1024},
     "lrf": {"num_maps": 8, "filter_size": 5, "pool_size": 3, "pool_stride": 4},
     "chelm": {
@@ -135,7 +136,12 @@ def make_env(cfg: TrainConfig, *, seed: int) -> TransformedEnv:
 
 
 def make_encoder(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:
-    """The configured feature module, reading ``key`` and writing ``hidden``."""
+    """The configured feature module (``Standardized`` when ``cfg.standardize``), ``key`` → ``hidden``."""
+    encoder = _make_model(cfg, in_shape, key)
+    return Standardized(encoder) if cfg.standardize else encoder
+
+
+def _make_model(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:
     kwargs = {**MODEL_DEFAULTS[cfg.model], **cfg.model_kwargs}
     common = {"in_shape": in_shape, "seed": cfg.seed, "in_key": key, "out_key": "hidden"}
     try:

@@ -102,22 +102,3 @@ def test_digits_accuracy():
     )
     assert np.mean(accs) >= 0.985, accs
 
-
-def test_standardize_learns_per_input_mean_and_std_by_fit():
-    x = torch.randn(500, 3) * torch.tensor([100.0, 0.01, 1.0]) + torch.tensor([5.0, -2.0, 0.0])
-    enc = RandomFeatures(in_shape=3, num_features=16, standardize=True, seed=0)
-    with pytest.raises(RuntimeError, match="call fit_ first"):
-        enc.encode(x)
-    enc.fit_([x[:200], x[200:]])
-    torch.testing.assert_close(enc.input_mean, x.double().mean(0).float(), rtol=1e-5, atol=1e-4)
-    torch.testing.assert_close(enc.input_std, x.double().std(0, correction=0).float(), rtol=1e-4, atol=1e-6)
-    plain = RandomFeatures(in_shape=3, num_features=16, seed=0)
-    z = (x - enc.input_mean) / enc.input_std
-    torch.testing.assert_close(enc.encode(x), plain.encode(z), rtol=1e-5, atol=1e-5)
-    restored = RandomFeatures(in_shape=3, num_features=16, standardize=True, seed=0)
-    restored.load_state_dict(enc.state_dict())
-    assert torch.equal(restored.encode(x), enc.encode(x))
-    with pytest.raises(ValueError, match="at least 2 samples"):
-        RandomFeatures(in_shape=3, num_features=4, standardize=True).fit_(x[:1])
-    with pytest.raises(ValueError, match="NaN or inf"):
-        RandomFeatures(in_shape=3, num_features=4, standardize=True).fit_(torch.full((4, 3), float("nan")))

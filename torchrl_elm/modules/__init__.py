@@ -9,6 +9,7 @@ from torchrl_elm.modules.helm import HELMEncoder
 from torchrl_elm.modules.lrf import LRFEncoder
 from torchrl_elm.modules.lstsq_head import LstsqHead
 from torchrl_elm.modules.random_features import RandomFeatures
+from torchrl_elm.modules.standardize import Standardized
 
 __all__ = [
     "CHELMEncoder",
@@ -18,5 +19,6 @@ __all__ = [
     "LRFEncoder",
     "LstsqHead",
     "RandomFeatures",
+    "Standardized",
     "pretrain_conv_trunk",
 ]

@@ -10,7 +10,7 @@ import torch
 from tensordict.utils import NestedKey
 from torch import Tensor
 
-from torchrl_elm.modules.base import FeatureModule, iter_batches, normalize_shape
+from torchrl_elm.modules.base import FeatureModule, normalize_shape
 
 Activation = Literal["sigmoid", "tanh", "relu", "rbf", "linear"]
 _ACTIVATIONS = ("sigmoid", "tanh", "relu", "rbf", "linear")
@@ -113,7 +113,6 @@ class RandomFeatures(FeatureModule):
         input_scale: float = 1.0,
         bias_scale: float = 1.0,
         center_range: tuple[float, float] = (0.0, 1.0),
-        standardize: bool = False,
         seed: int = 0,
         in_key: NestedKey = "observation",
         out_key: NestedKey = "hidden",
@@ -127,21 +126,14 @@ class RandomFeatures(FeatureModule):
             raise TypeError(f"orthogonal must be a bool, got {type(orthogonal).__name__}")
         if isinstance(seed, bool) or not isinstance(seed, int):
             raise TypeError(f"seed must be an int, got {type(seed).__name__} {seed!r}")
-        if not isinstance(standardize, bool):
-            raise TypeError(f"standardize must be a bool, got {type(standardize).__name__}")
         self.activation = activation
         self.orthogonal = orthogonal
-        self.standardize = standardize
         self.input_scale = check_positive_float(input_scale, "input_scale")
         self.bias_scale = check_positive_float(bias_scale, "bias_scale", allow_zero=True)
         low, high = (float(v) for v in center_range)
         if not high > low:
             raise ValueError(f"center_range must be (low, high) with high > low, got {center_range!r}")
         d = math.prod(self.in_shape)
-        # Per-input standardisation learned by fit_ (identity until then, or when disabled).
-        self.register_buffer("input_mean", torch.zeros(d))
-        self.register_buffer("input_std", torch.ones(d))
-        self.register_buffer("fitted", torch.tensor(not standardize))
         gen = torch.Generator().manual_seed(seed)
         if activation == "rbf":
             centers = low + (high - low) * torch.rand(d, self.num_features, generator=gen)
@@ -164,38 +156,8 @@ class RandomFeatures(FeatureModule):
         """Number of hidden units."""
         return self.num_features
 
-    def fit_(self, data) -> RandomFeatures:
-        """With ``standardize=True``: per-input mean and std of the fit data (streamed, float64).
-
-        Vector states of very different scales (CartPole's angle vs. its velocities) then all
-        reach the random projection at unit scale. A no-op otherwise. Returns self.
-        """
-        if not self.standardize:
-            return self
-        total = sq = None
-        count = 0
-        for batch in iter_batches(data):
-            x = self._input_tensor(batch).reshape(-1, self.input_mean.numel()).double()
-            if not torch.isfinite(x).all():
-                raise ValueError("RandomFeatures fit data contain NaN or inf")
-            total = x.sum(0) if total is None else total + x.sum(0)
-            sq = (x * x).sum(0) if sq is None else sq + (x * x).sum(0)
-            count += x.shape[0]
-        if count < 2:
-            raise ValueError(f"RandomFeatures.fit_ needs at least 2 samples to standardise, got {count}")
-        mean = total / count
-        std = (sq / count - mean**2).clamp_min(0).sqrt()
-        self.input_mean.copy_(mean)
-        self.input_std.copy_(torch.where(std > 1e-8, std, torch.ones_like(std)))
-        self.fitted.fill_(True)
-        return self
-
     def _encode_flat(self, x: Tensor) -> Tensor:
-        if not bool(self.fitted):
-            raise RuntimeError("RandomFeatures(standardize=True) is not fitted: call fit_ first")
         x = x.reshape(x.shape[0], -1).to(self.weight.dtype)
-        if self.standardize:
-            x = (x - self.input_mean.to(x.dtype)) / self.input_std.to(x.dtype)
         if self.activation == "rbf":
             # ||x - c||^2 = ||x||^2 - 2 x.c + ||c||^2, clamped against round-off.
             d2 = (x * x).sum(1, keepdim=True) - 2 * x @ self.weight + (self.weight**2).sum(0)
@@ -213,5 +175,5 @@ class RandomFeatures(FeatureModule):
         return (
             f"in_shape={self.in_shape}, num_features={self.num_features}, "
             f"activation={self.activation!r}, orthogonal={self.orthogonal}, "
-            f"input_scale={self.input_scale}, standardize={self.standardize}"
+            f"input_scale={self.input_scale}"
         )
