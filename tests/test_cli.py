@@ -89,3 +89,10 @@ def test_continuous_actions_through_action_discretizer(tmp_path):
     assert main(argv) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["threshold"] is None and summary["solve_frames"] is None
+
+
+def test_a_budget_with_no_frames_after_warm_up_is_rejected(tmp_path, capsys):
+    argv = ["train", "--env", "CartPole-v1", "--model", "elm", "--out", str(tmp_path / "r"),
+            "--set", "frames=500", "--set", "init_random_frames=1000", "--set", "progress=false"]
+    assert main(argv) == 2
+    assert "leaves no frames after the 1000 warm-up frames" in capsys.readouterr().err

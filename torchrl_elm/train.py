@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 import logging
 import time
-import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,7 +17,7 @@ from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from torchrl_elm.checkpoint import rng_state, save_checkpoint
-from torchrl_elm.config import TrainConfig, save_config
+from torchrl_elm.config import ConfigError, TrainConfig, save_config
 from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate
 from torchrl_elm.loggers import close_logger, log_metrics, log_video, make_logger
 from torchrl_elm.pipeline import Agent, env_reward_threshold, make_agent, make_env
@@ -53,12 +52,11 @@ def resolved_threshold(cfg: TrainConfig) -> float | None:
     return cfg.threshold if cfg.threshold is not None else env_reward_threshold(cfg.env)
 
 
-def _warn_on_budget(cfg: TrainConfig, warmup: int) -> None:
+def _check_budget(cfg: TrainConfig, warmup: int) -> None:
     if warmup >= cfg.frames:
-        warnings.warn(
-            f"{warmup} warm-up frames (init_random_frames / encoder_fit_frames) >= frames={cfg.frames}: "
-            "the agent is never trained by its own policy",
-            stacklevel=3,
+        raise ConfigError(
+            f"frames={cfg.frames} leaves no frames after the {warmup} warm-up frames "
+            "(init_random_frames / encoder_fit_frames): the agent would never be trained"
         )
 
 
@@ -95,29 +93,25 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     agent = make_agent(cfg, env)
     logger = make_logger(cfg, out)
     rb = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer_size), batch_size=cfg.frames_per_batch)
-    warmup = min(max(cfg.init_random_frames, cfg.encoder_fit_frames), cfg.frames)
-    _warn_on_budget(cfg, warmup)
+    warmup = max(cfg.init_random_frames, cfg.encoder_fit_frames, 1)
+    _check_budget(cfg, warmup)
 
     clock = Stopwatch()
     clock.start()
-    frames = 0
-    if warmup:
-        rb.extend(env.rollout(warmup, break_when_any_done=False).reshape(-1))  # uniform random actions
-        frames = warmup
-    if frames:  # unsupervised encoder fit (H-ELM autoencoders, input standardisation), no gradients
-        agent.encoder.fit_(rb[:][agent.obs_key])
-    metrics = agent.loss.solve_(_solve_data(rb, cfg)) if frames else None
+    # Uniform random warm-up frames, then the unsupervised encoder fit (H-ELM autoencoders,
+    # input standardisation; no gradients) before the collector first calls the policy.
+    rb.extend(env.rollout(warmup, break_when_any_done=False).reshape(-1))
+    frames = warmup
+    agent.encoder.fit_(rb[:][agent.obs_key])
+    metrics = agent.loss.solve_(_solve_data(rb, cfg))
 
     solve_frames = solve_seconds = None
-    last_eval: EvalResult | None = None
     next_eval = cfg.eval_interval
     episode_returns: list[float] = []
     progress = _progress(cfg, frames)
-    collector = None
-    if cfg.frames > frames:
-        collector = Collector(env, agent.policy, frames_per_batch=cfg.frames_per_batch,
-                              total_frames=cfg.frames - frames, auto_register_policy_transforms=True)
-    for batch in collector or ():
+    collector = Collector(env, agent.policy, frames_per_batch=cfg.frames_per_batch,
+                          total_frames=cfg.frames - frames, auto_register_policy_transforms=True)
+    for batch in collector:
         flat = batch.reshape(-1)
         flat.names = None  # the collector names the time dim; the warm-up rollout did not
         rb.extend(flat)
@@ -140,17 +134,16 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         if frames >= next_eval or frames >= cfg.frames:
             next_eval += cfg.eval_interval
             clock.pause()
-            last_eval = _evaluate(agent, eval_env, cfg)
-            log_metrics(logger, {f"eval/{k}": v for k, v in last_eval.as_metrics().items()}, frames)
-            solved = threshold is not None and last_eval.return_mean >= threshold
+            result = _evaluate(agent, eval_env, cfg)
+            log_metrics(logger, {f"eval/{k}": v for k, v in result.as_metrics().items()}, frames)
+            solved = threshold is not None and result.return_mean >= threshold
             if solved and solve_frames is None:
                 solve_frames, solve_seconds = frames, clock.seconds
                 log.info("solved at %d frames, %.1f s", frames, clock.seconds)
             clock.start()
             if solved and cfg.stop_on_solve:
                 break
-    if collector is not None:
-        collector.shutdown()
+    collector.shutdown()
     progress.close()
     clock.pause()
 
