@@ -100,7 +100,9 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     clock.start()
     # Uniform random warm-up frames, then the unsupervised encoder fit (H-ELM autoencoders,
     # input standardisation; no gradients) before the collector first calls the policy.
-    rb.extend(env.rollout(warmup, break_when_any_done=False).reshape(-1))
+    warm_up = Collector(env, None, frames_per_batch=warmup, total_frames=warmup)  # None: random policy
+    rb.extend(next(iter(warm_up)).reshape(-1))
+    warm_up.shutdown()
     frames = warmup
     agent.encoder.fit_(rb[:][agent.obs_key])
     metrics = agent.loss.solve_(_solve_data(rb, cfg))
@@ -113,7 +115,6 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
                           total_frames=cfg.frames - frames, auto_register_policy_transforms=True)
     for batch in collector:
         flat = batch.reshape(-1)
-        flat.names = None  # the collector names the time dim; the warm-up rollout did not
         rb.extend(flat)
         frames += flat.numel()
         agent.exploration.step(flat.numel())
