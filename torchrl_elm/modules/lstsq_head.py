@@ -240,7 +240,7 @@ class LstsqHead(TensorDictModuleBase):
             raise ValueError(f"targets must have shape {expected}, got {tuple(targets.shape)}")
         _check_finite("features", features)
         _check_finite("targets", targets)
-        phi = self._augment(features)
+        phi = features.reshape(-1, self.in_features).to(self.stats_dtype)
         t = targets.reshape(phi.shape[0], -1).to(self.stats_dtype)
         if weight is not None:
             if not isinstance(weight, Tensor) or weight.shape != batch_shape:
@@ -251,39 +251,42 @@ class LstsqHead(TensorDictModuleBase):
             _check_finite("weights", weight)
             if (weight < 0).any():
                 raise ValueError("weights must be non-negative")
-            w = weight.reshape(-1).to(self.stats_dtype)
-            root = w.sqrt()[:, None]
+            root = weight.reshape(-1, 1).to(self.stats_dtype).sqrt()
             phi, t = phi * root, t * root
         else:
-            w = phi.new_ones(phi.shape[0])
+            root = phi.new_ones(phi.shape[0], 1)
         if not targets_only:
-            self.total_weight += w.sum()
+            self.total_weight += (root * root).sum()
             self._gram_changed()
         if action is None:
-            if targets_only:
-                pass
-            elif self.gram.shape[0] == 1:
-                self.gram[0].addmm_(phi.T, phi)
+            if self.per_output:  # every row informs every output, each with its own target column
+                for k in range(self.out_features):
+                    self._add_rows(k, phi, t[:, k : k + 1], root, targets_only)
             else:
-                self.gram.add_((phi.T @ phi).expand_as(self.gram))
-            if self.per_output:
-                self.rhs[..., 0].add_((phi.T @ t).T)
-                self.sq_targets.add_((t * t).sum(0))
-            else:
-                self.rhs[0].addmm_(phi.T, t)
-                self.sq_targets.add_((t * t).sum())
-            if not targets_only:
-                self.group_weight.add_(w.sum())
+                self._add_rows(0, phi, t, root, targets_only)
             return self
         for k in torch.unique(index).tolist():
             rows = (index == k).nonzero().squeeze(-1)
-            phi_k, t_k = phi[rows], t[rows]
-            self.rhs[k].addmm_(phi_k.T, t_k)
-            self.sq_targets[k] += (t_k * t_k).sum()
-            if not targets_only:
-                self.gram[k].addmm_(phi_k.T, phi_k)
-                self.group_weight[k] += w[rows].sum()
+            self._add_rows(k, phi[rows], t[rows], root[rows], targets_only)
         return self
+
+    def _add_rows(self, k: int, phi: Tensor, t: Tensor, root: Tensor, targets_only: bool) -> None:
+        """Adds weighted rows to group ``k``; the bias column (``root`` = √w) is never materialised."""
+        gram, rhs = self.gram[k], self.rhs[k]
+        n = self.in_features
+        self.sq_targets[k] += (t * t).sum()
+        rhs[:n].addmm_(phi.T, t)
+        if self.bias:
+            rhs[n:] += (root * t).sum(0, keepdim=True)
+        if targets_only:
+            return
+        self.group_weight[k] += (root * root).sum()
+        gram[:n, :n].addmm_(phi.T, phi)
+        if self.bias:
+            cross = phi.T @ root
+            gram[:n, n:] += cross
+            gram[n:, :n] += cross.T
+            gram[n, n] += (root * root).sum()
 
     def reset_stats(self) -> LstsqHead:
         """Forgets all accumulated data (β is kept)."""
