@@ -113,6 +113,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     progress = _progress(cfg, frames)
     collector = Collector(env, agent.policy, frames_per_batch=cfg.frames_per_batch,
                           total_frames=cfg.frames - frames, auto_register_policy_transforms=True)
+    result: EvalResult | None = None
     for batch in collector:
         flat = batch.reshape(-1)
         rb.extend(flat)
@@ -135,7 +136,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         if frames >= next_eval or frames >= cfg.frames:
             next_eval += cfg.eval_interval
             clock.pause()
-            result = _evaluate(agent, eval_env, cfg)
+            result = _evaluate(agent, eval_env, cfg, record=True)
             log_metrics(logger, {f"eval/{k}": v for k, v in result.as_metrics().items()}, frames)
             solved = threshold is not None and result.return_mean >= threshold
             if solved and solve_frames is None:
@@ -148,8 +149,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     progress.close()
     clock.pause()
 
-    final = _evaluate(agent, eval_env, cfg, record=True)
-    log_metrics(logger, {f"eval/{k}": v for k, v in final.as_metrics().items()}, frames)
+    # The last batch (or the solving one, with stop_on_solve) was just evaluated: that is final.
+    final = result
     log_video(logger, "eval/video", final.frames, frames)
     summary = {
         "env": cfg.env,
