@@ -32,8 +32,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
-import platform
 import shlex
 import statistics
 import sys
@@ -45,6 +43,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
+from torchrl_elm.machine import load_average, machine_info
 from torchrl_elm.modules import HELMEncoder, LRFEncoder, RandomFeatures
 from torchrl_elm.modules.base import FeatureModule
 from torchrl_elm.supervised import ELMClassifier
@@ -201,25 +200,6 @@ def train_cnn(cfg: CNNConfig, seed: int, split: Split) -> dict:
     }
 
 
-def cpu_model() -> str:
-    """The CPU model name from ``/proc/cpuinfo`` (or ``platform.processor()``)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def load_average() -> list[float] | None:
-    """1/5/15-minute load averages, a hint of how shared the machine was."""
-    try:
-        return [round(v, 2) for v in os.getloadavg()]
-    except OSError:
-        return None
-
-
 def mean_std(values: Sequence[float]) -> tuple[float, float]:
     """Mean and sample standard deviation (0 for a single value)."""
     values = list(values)
@@ -293,9 +273,9 @@ def markdown(res: Results) -> str:
     m = res.machine
     seeds = res.config["seeds"]
     lines = [
-        f"Digits benchmark, {res.date}; {m['cpu']}, {m['cpu_count']} logical CPUs, "
+        f"Digits benchmark, {res.date}; {m['cpu']}, {m['logical_cpus']} logical CPUs, "
         f"torch {m['torch']} with {m['torch_threads']} threads; load average "
-        f"{m['load_average_start']} at start, {m['load_average_end']} at end.",
+        f"{m['load_average']} at start, {m['load_average_end']} at end.",
         "",
         f"Command: `{res.command}`; seeds {seeds}; mean ± sample std over seeds.",
         "",
@@ -392,14 +372,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
         ["python", "recipes/bench_digits.py", *(sys.argv[1:] if argv is None else argv)]
     )
     res = Results(
-        machine={
-            "cpu": cpu_model(),
-            "cpu_count": os.cpu_count(),
-            "torch": torch.__version__,
-            "torch_threads": torch.get_num_threads(),
-            "python": platform.python_version(),
-            "load_average_start": load_average(),
-        },
+        machine=machine_info(),
         date=datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
         command=command,
         config={

@@ -13,10 +13,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
-import platform
-import subprocess
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +25,7 @@ import numpy as np
 import torch
 
 import envs
+from torchrl_elm.machine import machine_info
 
 
 @dataclass
@@ -111,17 +109,6 @@ def success_rate(setting: Setting, episodes: int, policy: str, seed: int = 0) ->
     return successes / episodes
 
 
-def cpu_model() -> str:
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-    except (OSError, subprocess.CalledProcessError):
-        return platform.processor() or "unknown"
-    for line in out.splitlines():
-        if line.startswith("Model name:"):
-            return line.split(":", 1)[1].strip()
-    return "unknown"
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=2.5, help="timing per env")
@@ -133,8 +120,7 @@ def main() -> None:
     cv2.setNumThreads(1)
 
     results: dict[str, Any] = {
-        "date": datetime.date.today().isoformat(),
-        "cpu": cpu_model(),
+        "machine": machine_info(),
         "image_size": 64,
         "steps_per_second": {},
         "success": {},

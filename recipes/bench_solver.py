@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import statistics
 import time
 from pathlib import Path
 
 import torch
 
+from torchrl_elm.machine import machine_info
 from torchrl_elm.modules import LstsqHead
 
 
@@ -31,16 +31,6 @@ def best_of(fn, repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - start)
     return statistics.median(times)
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def gemm_rows(sizes_l, n, repeats):
@@ -124,12 +114,7 @@ def main() -> None:
     n = 2048 if args.quick else 8192
     repeats = 2 if args.quick else 5
     result = {
-        "machine": {
-            "cpu": cpu_model(),
-            "threads": torch.get_num_threads(),
-            "torch": torch.__version__,
-        },
-        "date": time.strftime("%Y-%m-%d"),
+        "machine": machine_info(),
         "gram": gemm_rows(sizes_l, n, repeats),
         "solve": solve_rows([128, 512] if args.quick else [256, 512, 1024, 2048], 4, repeats),
         "accumulate_vs_n": accumulate_vs_n(
