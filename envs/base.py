@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import Any
+from typing import Any, ClassVar
 
 import cv2
 import gymnasium as gym
@@ -18,8 +18,11 @@ class PixelEnv(gym.Env, OracleMixin):
     """A discrete-action Gymnasium env observing ``(H, W, 3)`` uint8 RGB images.
 
     Subclasses implement :meth:`_new_episode` (draw the initial state from ``self.np_random``),
-    :meth:`_transition` (apply a validated action) and :meth:`_observe` (render the current
-    state into a fresh array), plus the :class:`~envs.oracle.OracleMixin` methods.
+    :meth:`_transition` (apply a validated action), :meth:`_set` (install a state) and
+    :meth:`_observe` (render the current state into a fresh array), plus the remaining
+    :class:`~envs.oracle.OracleMixin` methods. :meth:`get_state` returns ``self._state`` and
+    :meth:`set_state` accepts instances of the class attribute :attr:`state_type` (validated
+    further by the optional :meth:`_check_state` hook).
 
     Args:
         n_actions: size of the discrete action space.
@@ -30,6 +33,12 @@ class PixelEnv(gym.Env, OracleMixin):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
+
+    state_type: ClassVar[type] = tuple
+    """Class of the states :meth:`get_state` returns and :meth:`set_state` accepts."""
+
+    state_article: ClassVar[str] = "a"
+    """Indefinite article before ``state_type``'s name in error messages ("a" or "an")."""
 
     def __init__(
         self,
@@ -63,8 +72,18 @@ class PixelEnv(gym.Env, OracleMixin):
         """Apply ``action``; return ``(reward, terminated, is_success, extra_info)``."""
 
     @abstractmethod
+    def _set(self, state: Any) -> None:
+        """Make ``state`` (an instance of :attr:`state_type`) the current state."""
+
+    @abstractmethod
     def _observe(self) -> np.ndarray:
         """Render the current state into a new ``(H, W, 3)`` uint8 array."""
+
+    def _check_state(self, state: Any) -> None:
+        """Validate a :attr:`state_type` instance beyond its type; raise ``ValueError`` if bad.
+
+        The default accepts every instance.
+        """
 
     # -- Gymnasium API --------------------------------------------------------------------
     def reset(
@@ -95,6 +114,46 @@ class PixelEnv(gym.Env, OracleMixin):
             return self._obs.copy()
         size = (self.render_size, self.render_size)
         return cv2.resize(self._obs, size, interpolation=cv2.INTER_NEAREST)
+
+    # -- oracle state ---------------------------------------------------------------------
+    def get_state(self) -> Any:
+        """Return the full current state (enough to reproduce the observation).
+
+        Returns:
+            The current :attr:`state_type` instance (immutable).
+
+        Raises:
+            RuntimeError: before the first ``reset``.
+        """
+        self._require_reset()
+        return self._state
+
+    def set_state(self, state: Any) -> np.ndarray:
+        """Put the environment in ``state`` and return its observation.
+
+        The time-limit counter of a ``TimeLimit`` wrapper is not touched: call ``reset`` first
+        when you want to continue an episode from ``state``.
+
+        Args:
+            state: a :attr:`state_type` instance, e.g. from :meth:`get_state` or
+                :meth:`evaluation_states`.
+
+        Returns:
+            A copy of the new observation, ``(H, W, 3)`` uint8.
+
+        Raises:
+            TypeError: ``state`` is not a :attr:`state_type`.
+            ValueError: :meth:`_check_state` rejects ``state``.
+        """
+        if not isinstance(state, self.state_type):
+            raise TypeError(
+                f"state must be {self.state_article} {self.state_type.__name__}, "
+                f"got {type(state).__name__}"
+            )
+        self._check_state(state)
+        self._set(state)
+        self._obs = self._observe()
+        return self._obs.copy()
 
     # -- helpers --------------------------------------------------------------------------
     def _require_reset(self) -> None:

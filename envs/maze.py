@@ -9,7 +9,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from envs.base import PixelEnv
-from envs.oracle import bfs_q_values
+from envs.oracle import ShortestPathOracle
 from envs.rendering import cell_edges
 from envs.validation import check_int
 
@@ -105,7 +105,7 @@ def _layout_background(size: int, layout_seed: int, image_size: int) -> np.ndarr
     return image
 
 
-class MazeEnv(PixelEnv):
+class MazeEnv(ShortestPathOracle, PixelEnv):
     """Navigate a perfect maze to the goal cell, observing a top-down RGB image.
 
     * **State**: the maze layout (identified by its generator seed), the agent's cell and the
@@ -142,6 +142,8 @@ class MazeEnv(PixelEnv):
         >>> best = env.unwrapped.optimal_actions()[0]
         >>> obs, reward, terminated, truncated, info = env.step(best)
     """
+
+    state_type = MazeState
 
     def __init__(
         self,
@@ -214,17 +216,6 @@ class MazeEnv(PixelEnv):
         return image
 
     # -- oracle ---------------------------------------------------------------------------
-    def get_state(self) -> MazeState:
-        self._require_reset()
-        return self._state
-
-    def set_state(self, state: MazeState) -> np.ndarray:
-        if not isinstance(state, MazeState):
-            raise TypeError(f"state must be a MazeState, got {type(state).__name__}")
-        self._set(state)
-        self._obs = self._observe()
-        return self._obs.copy()
-
     def goal_distance(self) -> int:
         """Shortest-path length (steps) from the agent to the goal."""
         self._require_reset()
@@ -235,16 +226,3 @@ class MazeEnv(PixelEnv):
         state = self._state
         dist = goal_distances(self.size, state.layout_seed, state.goal)
         return np.array([dist[self._successor(state.agent, a)] for a in range(4)])
-
-    def optimal_actions(self) -> list[int]:
-        self._require_reset()
-        d = self._successor_distances()
-        return np.flatnonzero(d == d.min()).tolist()
-
-    def q_star(self, gamma: float) -> np.ndarray:
-        self._require_reset()
-        return bfs_q_values(self._successor_distances(), gamma)
-
-    def evaluation_states(self, n: int, seed: int) -> list[MazeState]:
-        rng = self._eval_rng(seed)
-        return [self._draw_state(rng) for _ in range(check_int("n", n, 1))]

@@ -132,6 +132,8 @@ class ObjectSortingEnv(PixelEnv):
         True
     """
 
+    state_type = SortingState
+
     def __init__(
         self,
         *,
@@ -220,17 +222,6 @@ class ObjectSortingEnv(PixelEnv):
         return image
 
     # -- oracle ---------------------------------------------------------------------------
-    def get_state(self) -> SortingState:
-        self._require_reset()
-        return self._state
-
-    def set_state(self, state: SortingState) -> np.ndarray:
-        if not isinstance(state, SortingState):
-            raise TypeError(f"state must be a SortingState, got {type(state).__name__}")
-        self._set(state)
-        self._obs = self._observe()
-        return self._obs.copy()
-
     def optimal_actions(self) -> list[int]:
         self._require_reset()
         return [self.label(self._state.item)]

@@ -4,6 +4,7 @@ The environments are small enough that the optimal action-value function is know
 by breadth-first search over the state graph (arm, maze, puzzle) or in closed form (sorting,
 rock-paper-scissors). :class:`OracleMixin` fixes the public API; an evaluation set built with
 :meth:`OracleMixin.sample_eval_set` feeds Q-RMSE and optimal-action-accuracy figures.
+:class:`ShortestPathOracle` implements it for the shortest-path tasks from successor distances.
 
 The methods live on the base environment, so reach them through the wrapper stack with
 ``env.unwrapped``::
@@ -129,3 +130,63 @@ class OracleMixin:
             "q_star": np.stack(q_values),
             "optimal_action_mask": np.stack(masks),
         }
+
+
+class ShortestPathOracle(OracleMixin):
+    """Oracle of a shortest-path task (reward 1 on reaching the goal), from goal distances.
+
+    Mix in before :class:`~envs.base.PixelEnv` (``class MazeEnv(ShortestPathOracle, PixelEnv)``,
+    which provides ``_require_reset`` and ``_eval_rng``). Subclasses implement
+    :meth:`_successor_distances` and :meth:`_draw_state`; :meth:`optimal_actions`,
+    :meth:`q_star` (via :func:`bfs_q_values`) and :meth:`evaluation_states` are built on them.
+    """
+
+    @abstractmethod
+    def _successor_distances(self) -> np.ndarray:
+        """Integer array of goal distances ``d(T(s, a))`` of every action's successor."""
+
+    @abstractmethod
+    def _draw_state(self, rng: np.random.Generator) -> Any:
+        """A state drawn from the reset distribution with ``rng``."""
+
+    def optimal_actions(self) -> list[int]:
+        """Actions that are optimal in the current state (for every ``gamma`` in ``(0, 1)``).
+
+        Returns:
+            The actions whose successor is closest to the goal, ascending.
+
+        Raises:
+            RuntimeError: before the first ``reset``.
+        """
+        self._require_reset()
+        d = self._successor_distances()
+        return np.flatnonzero(d == d.min()).tolist()
+
+    def q_star(self, gamma: float) -> np.ndarray:
+        """Exact ``Q*(s, a)`` for the current state, shape ``(n_actions,)``, float64.
+
+        Args:
+            gamma: discount factor in ``[0, 1]``.
+
+        Returns:
+            ``gamma ** d(s')`` for every action (see :func:`bfs_q_values`).
+
+        Raises:
+            RuntimeError: before the first ``reset``.
+            ValueError: ``gamma`` is outside ``[0, 1]``.
+        """
+        self._require_reset()
+        return bfs_q_values(self._successor_distances(), gamma)
+
+    def evaluation_states(self, n: int, seed: int) -> list[Any]:
+        """``n`` states drawn from the reset distribution with their own RNG ``seed``.
+
+        Args:
+            n: number of states, at least 1.
+            seed: seed of the sampler (independent of the environment's own RNG).
+
+        Returns:
+            ``n`` states accepted by ``set_state``.
+        """
+        rng = self._eval_rng(seed)
+        return [self._draw_state(rng) for _ in range(check_int("n", n, 1))]

@@ -119,6 +119,9 @@ class RockPaperScissorsEnv(PixelEnv):
         True
     """
 
+    state_type = RPSState
+    state_article = "an"
+
     def __init__(
         self,
         *,
@@ -234,17 +237,6 @@ class RockPaperScissorsEnv(PixelEnv):
         return image
 
     # -- oracle ---------------------------------------------------------------------------
-    def get_state(self) -> RPSState:
-        self._require_reset()
-        return self._state
-
-    def set_state(self, state: RPSState) -> np.ndarray:
-        if not isinstance(state, RPSState):
-            raise TypeError(f"state must be an RPSState, got {type(state).__name__}")
-        self._set(state)
-        self._obs = self._observe()
-        return self._obs.copy()
-
     def _expected_rewards(self) -> np.ndarray:
         return _PAYOFF @ self._distribution(self._state)
 

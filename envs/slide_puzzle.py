@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 
 from envs.base import PixelEnv
-from envs.oracle import bfs_q_values
+from envs.oracle import ShortestPathOracle
 from envs.validation import check_int
 
 MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1))
@@ -143,7 +143,7 @@ def tile_sprites(rows: int, cols: int, image_size: int) -> np.ndarray:
     return sprites
 
 
-class SlidePuzzleEnv(PixelEnv):
+class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
     """Solve a scrambled sliding-tile puzzle, observing the board with numbered tiles.
 
     * **State**: the board (which tile is in which cell). Image: cream tiles with their
@@ -183,6 +183,8 @@ class SlidePuzzleEnv(PixelEnv):
         True
     """
 
+    state_type = PuzzleState
+
     def __init__(
         self,
         *,
@@ -220,7 +222,7 @@ class SlidePuzzleEnv(PixelEnv):
         moved[blank], moved[target] = moved[target], 0
         return tuple(moved)
 
-    def _scramble(self, rng: np.random.Generator) -> PuzzleState:
+    def _draw_state(self, rng: np.random.Generator) -> PuzzleState:
         tiles, last = self._goal, None
         steps = 0
         while steps < self.scramble_depth or tiles == self._goal:
@@ -236,7 +238,7 @@ class SlidePuzzleEnv(PixelEnv):
         return PuzzleState(tiles)
 
     def _new_episode(self) -> None:
-        self._set(self._scramble(self.np_random))
+        self._set(self._draw_state(self.np_random))
 
     def _set(self, state: PuzzleState) -> None:
         self._tiles = np.array(state.tiles, dtype=np.int64)
@@ -266,20 +268,16 @@ class SlidePuzzleEnv(PixelEnv):
 
     # -- oracle ---------------------------------------------------------------------------
     def get_state(self) -> PuzzleState:
+        """Return the current board as a :class:`PuzzleState` (the board lives in an array)."""
         self._require_reset()
         return PuzzleState(tuple(self._tiles.tolist()))
 
-    def set_state(self, state: PuzzleState) -> np.ndarray:
-        if not isinstance(state, PuzzleState):
-            raise TypeError(f"state must be a PuzzleState, got {type(state).__name__}")
+    def _check_state(self, state: PuzzleState) -> None:
         if sorted(state.tiles) != list(range(self.rows * self.cols)):
             raise ValueError(
                 f"state.tiles must be a permutation of 0..{self.rows * self.cols - 1}, "
                 f"got {state.tiles}"
             )
-        self._set(state)
-        self._obs = self._observe()
-        return self._obs.copy()
 
     def _distances(self, boards: list[tuple[int, ...]]) -> np.ndarray:
         """Goal distances of ``boards``; -1 where unknown (beyond the limited BFS radius)."""
@@ -302,16 +300,3 @@ class SlidePuzzleEnv(PixelEnv):
         tiles = tuple(self._tiles.tolist())
         d = self._distances([self._successor(tiles, a) for a in range(4)])
         return np.where(d < 0, self.scramble_depth + 2, d)
-
-    def optimal_actions(self) -> list[int]:
-        self._require_reset()
-        d = self._successor_distances()
-        return np.flatnonzero(d == d.min()).tolist()
-
-    def q_star(self, gamma: float) -> np.ndarray:
-        self._require_reset()
-        return bfs_q_values(self._successor_distances(), gamma)
-
-    def evaluation_states(self, n: int, seed: int) -> list[PuzzleState]:
-        rng = self._eval_rng(seed)
-        return [self._scramble(rng) for _ in range(check_int("n", n, 1))]

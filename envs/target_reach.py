@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 
 from envs.base import PixelEnv
-from envs.oracle import bfs_q_values
+from envs.oracle import ShortestPathOracle
 from envs.validation import check_choice, check_float, check_int
 
 LINK_LENGTHS = {2: (0.55, 0.45), 3: (0.40, 0.33, 0.27)}
@@ -60,7 +60,7 @@ def torus_l1(configs: np.ndarray, goals: np.ndarray, joint_steps: int) -> np.nda
     return np.minimum(diff, joint_steps - diff).sum(axis=2).min(axis=1)
 
 
-class TargetReachEnv(PixelEnv):
+class TargetReachEnv(ShortestPathOracle, PixelEnv):
     """Bring the end effector of a planar arm onto a target, observing an RGB image.
 
     * **State**: joint angles on a grid of ``joint_steps`` values per joint (joints turn freely
@@ -97,6 +97,8 @@ class TargetReachEnv(PixelEnv):
         >>> env.unwrapped.q_star(0.9).shape
         (7,)
     """
+
+    state_type = ReachState
 
     def __init__(
         self,
@@ -185,17 +187,6 @@ class TargetReachEnv(PixelEnv):
         return image
 
     # -- oracle ---------------------------------------------------------------------------
-    def get_state(self) -> ReachState:
-        self._require_reset()
-        return self._state
-
-    def set_state(self, state: ReachState) -> np.ndarray:
-        if not isinstance(state, ReachState):
-            raise TypeError(f"state must be a ReachState, got {type(state).__name__}")
-        self._set(state)
-        self._obs = self._observe()
-        return self._obs.copy()
-
     def goal_configurations(self) -> np.ndarray:
         """Joint indices ``(k, links)`` of every configuration within the success radius."""
         self._require_reset()
@@ -216,16 +207,3 @@ class TargetReachEnv(PixelEnv):
         joints = self._state.joints
         configs = np.array([self._successor(joints, a) for a in range(self._n_actions)])
         return torus_l1(configs, self.goal_configurations(), self.joint_steps)
-
-    def optimal_actions(self) -> list[int]:
-        self._require_reset()
-        d = self._successor_distances()
-        return np.flatnonzero(d == d.min()).tolist()
-
-    def q_star(self, gamma: float) -> np.ndarray:
-        self._require_reset()
-        return bfs_q_values(self._successor_distances(), gamma)
-
-    def evaluation_states(self, n: int, seed: int) -> list[ReachState]:
-        rng = self._eval_rng(seed)
-        return [self._draw_state(rng) for _ in range(check_int("n", n, 1))]
