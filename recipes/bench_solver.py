@@ -5,7 +5,7 @@ dominant term) / FLOP/s of ``torch.matmul`` of the same shape and dtype, measure
 the same process. Goal: ≥ 70% for L ≥ 1024.
 
 Usage:
-    python recipes/bench_solver.py [--out results/bench_solver.json] [--quick]
+    python recipes/bench_solver.py [--out results/bench_solver.json] [--quick] [--threads N]
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import torch
 
 from torchrl_elm.machine import machine_info
 from torchrl_elm.modules import LstsqHead
+from torchrl_elm.solvers import solve_normal_equations
 
 
 def best_of(fn, repeats: int) -> float:
@@ -74,8 +75,17 @@ def solve_rows(sizes_l, actions, repeats):
         head = LstsqHead(in_features=width, out_features=actions, per_output=True)
         phi = torch.randn(2 * width, width)
         head.accumulate(phi, torch.randn(2 * width), action=torch.randint(0, actions, (2 * width,)))
+        # A full solve (factorisation included): the head caches its factor between solves of an
+        # unchanged Gram, so time the solver on the head's statistics directly.
+        n = head.total_weight
+        penalty = head.ridge * torch.ones(width + 1, dtype=torch.float64)
         secs = {
-            s: best_of(lambda h=head, s=s: h.solve_(solver=s), repeats)
+            s: best_of(
+                lambda h=head, s=s, n=n, p=penalty: solve_normal_equations(
+                    h.gram / n, h.rhs / n, p, solver=s
+                ),
+                repeats,
+            )
             for s in ("cholesky", "eigh")
         }
         gcv = best_of(lambda h=head: h.select_ridge_(), max(1, repeats // 2))
@@ -109,7 +119,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="results/bench_solver.json")
     parser.add_argument("--quick", action="store_true", help="small sizes, for a smoke run")
+    parser.add_argument(
+        "--threads", type=int, default=None, help="torch threads (default: torch's)"
+    )
     args = parser.parse_args()
+    if args.threads is not None:
+        torch.set_num_threads(args.threads)
     sizes_l = [257, 513] if args.quick else [513, 1025, 2049, 4097]
     n = 2048 if args.quick else 8192
     repeats = 2 if args.quick else 5
