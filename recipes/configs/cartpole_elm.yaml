@@ -1,0 +1,15 @@
+env: CartPole-v1
+model: elm
+model_kwargs: {num_features: 512, input_scale: 2.0}
+ridge: 0.001
+gamma: 0.99
+bellman_iterations: 30
+frames: 30000
+frames_per_batch: 500
+init_random_frames: 500
+encoder_fit_frames: 500
+eps_frames: 5000
+eval_interval: 1000
+eval_episodes: 5
+threshold: 475.0
+stop_on_solve: true

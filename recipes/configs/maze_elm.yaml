@@ -1,0 +1,16 @@
+env: torchrl_elm/Maze-v0
+env_kwargs: {}
+image_size: 32
+model: elm
+model_kwargs: {num_features: 1024}
+ridge: 0.001
+frames_per_batch: 1000
+bellman_iterations: 10
+init_random_frames: 4000
+encoder_fit_frames: 4000
+eval_interval: 1000
+eval_episodes: 10
+stop_on_solve: true
+gamma: 0.95
+frames: 12000
+eps_frames: 5000

@@ -1,0 +1,16 @@
+env: torchrl_elm/RockPaperScissors-v0
+env_kwargs: {opponent: uniform}
+image_size: 32
+model: lrf
+model_kwargs: {num_maps: 16, filter_size: 5, pool_size: 3, pool_stride: 3}
+ridge: 0.001
+frames_per_batch: 1000
+bellman_iterations: 1
+init_random_frames: 4000
+encoder_fit_frames: 4000
+eval_interval: 1000
+eval_episodes: 10
+stop_on_solve: true
+gamma: 0.0
+frames: 15000
+eps_frames: 3000

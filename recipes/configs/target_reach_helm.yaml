@@ -1,0 +1,19 @@
+env: torchrl_elm/TargetReach-v0
+env_kwargs: {links: 2, joint_steps: 8, success_radius: 0.25}
+image_size: 32
+model: helm
+model_kwargs:
+  hidden_sizes: [512]
+  num_features: 1024
+  scale_s: 10.0
+ridge: 0.001
+frames_per_batch: 1000
+bellman_iterations: 10
+init_random_frames: 4000
+encoder_fit_frames: 4000
+eval_interval: 1000
+eval_episodes: 10
+stop_on_solve: true
+gamma: 0.95
+frames: 12000
+eps_frames: 5000

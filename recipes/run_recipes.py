@@ -1,0 +1,263 @@
+"""Runs the recipes in ``recipes/configs`` for several seeds and tabulates time to threshold.
+
+    python recipes/run_recipes.py                       # every recipe, seeds 0-4, 2 at a time
+    python recipes/run_recipes.py maze_helm cartpole_elm --seeds 0 1 2 --jobs 1
+
+Each run is a subprocess ``python -m torchrl_elm train --config recipes/configs/NAME.yaml
+--seed S --out OUT/NAME/sS`` (at most ``--jobs`` at once; every run uses one torch thread, the
+recipes' ``threads: 1`` default). A recipe whose ``model_kwargs.trunk`` names a missing file
+under ``results/trunks/`` gets it built first by ``recipes/pretrain_trunk.py``; that time is
+recorded and added to every run's time to threshold (pre-training counts, BENCHMARKS.md).
+
+Writes ``OUT/NAME.json`` (config path, every run's summary) and ``OUT/table.md`` (one row per
+recipe: threshold, frame budget, seeds solved, median time to threshold in seconds and frames
+over the solved seeds, final greedy return mean ± 95% CI over seeds, final success rate), with
+the machine, date and command. One line is printed per finished run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import math
+import os
+import platform
+import shlex
+import statistics
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "recipes" / "configs"
+
+# Student t 97.5% quantiles for n-1 degrees of freedom (95% two-sided CI of a mean).
+_T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262,
+         10: 2.228, 15: 2.131, 20: 2.086, 30: 2.042}
+
+
+def t975(dof: int) -> float:
+    """The 97.5% Student-t quantile for ``dof`` degrees of freedom (nearest tabulated below, 1.96 for large)."""
+    if dof < 1:
+        return float("nan")
+    keys = [k for k in _T975 if k <= dof]
+    return _T975[max(keys)] if dof <= 30 else 1.96
+
+
+def mean_ci(values: list[float]) -> tuple[float, float]:
+    """Mean and the half-width of its 95% CI (Student t); half-width NaN for a single value."""
+    if not values:
+        return float("nan"), float("nan")
+    m = statistics.fmean(values)
+    if len(values) < 2:
+        return m, float("nan")
+    return m, t975(len(values) - 1) * statistics.stdev(values) / math.sqrt(len(values))
+
+
+def recipe_names() -> list[str]:
+    return sorted(p.stem for p in CONFIGS.glob("*.yaml"))
+
+
+def _trunk_path(config: Path) -> str | None:
+    import yaml
+
+    data = yaml.safe_load(config.read_text()) or {}
+    trunk = (data.get("model_kwargs") or {}).get("trunk")
+    return trunk if isinstance(trunk, str) else None
+
+
+def ensure_trunk(config: Path, log=print) -> float:
+    """Builds the recipe's pretrained trunk if it is missing; returns the pretraining seconds.
+
+    If the file already exists, returns the seconds recorded next to it (``<file>.json``) so that
+    time to threshold always includes pre-training, or 0.0 when no trunk is configured.
+    """
+    trunk = _trunk_path(config)
+    if trunk is None:
+        return 0.0
+    path = ROOT / trunk
+    meta = path.with_suffix(path.suffix + ".json")
+    if not path.is_file():
+        log(f"pretraining {trunk} (recipes/pretrain_trunk.py) ...")
+        cmd = [sys.executable, str(ROOT / "recipes" / "pretrain_trunk.py"), "--out", str(path)]
+        subprocess.run(cmd, cwd=ROOT, check=True)
+    if meta.is_file():
+        return float(json.loads(meta.read_text()).get("seconds", 0.0))
+    return 0.0
+
+
+def run_one(name: str, seed: int, out: Path, extra: list[str]) -> dict[str, Any]:
+    """One training subprocess; returns its summary (or an ``error`` record)."""
+    run_dir = out / name / f"s{seed}"
+    cmd = [sys.executable, "-m", "torchrl_elm", "train", "--config", str(CONFIGS / f"{name}.yaml"),
+           "--seed", str(seed), "--out", str(run_dir), "--set", "progress=false"]
+    for item in extra:
+        cmd += ["--set", item]
+    run_dir.mkdir(parents=True, exist_ok=True)
+    tic = time.perf_counter()
+    with open(run_dir / "stdout.log", "w") as logf:
+        proc = subprocess.run(cmd, cwd=ROOT, stdout=logf, stderr=subprocess.STDOUT)
+    wall = time.perf_counter() - tic
+    summary_file = run_dir / "summary.json"
+    if proc.returncode != 0 or not summary_file.is_file():
+        return {"seed": seed, "error": f"exit code {proc.returncode}, see {run_dir / 'stdout.log'}",
+                "wall_seconds": wall}
+    summary = json.loads(summary_file.read_text())
+    summary["wall_seconds"] = wall
+    return summary
+
+
+def build_row(name: str, runs: list[dict[str, Any]], pretrain_seconds: float = 0.0,
+              frame_budget: int | None = None) -> dict[str, Any]:
+    """Aggregates one recipe's runs into a table row (medians over the solved seeds only)."""
+    ok = [r for r in runs if "error" not in r]
+    solved = [r for r in ok if r.get("solve_frames") is not None]
+    returns = [float(r["eval_return_mean"]) for r in ok]
+    success = [float(r["eval_success_rate"]) for r in ok if r.get("eval_success_rate") is not None]
+    ret_mean, ret_ci = mean_ci(returns)
+    thresholds = {r.get("threshold") for r in ok}
+    return {
+        "recipe": name,
+        "threshold": thresholds.pop() if len(thresholds) == 1 else None,
+        "frames": frame_budget,
+        "seeds": len(runs),
+        "failed_runs": len(runs) - len(ok),
+        "solved": len(solved),
+        "median_solve_seconds": (statistics.median(float(r["solve_seconds"]) + pretrain_seconds for r in solved)
+                                 if solved else None),
+        "median_solve_frames": statistics.median(int(r["solve_frames"]) for r in solved) if solved else None,
+        "pretrain_seconds": pretrain_seconds,
+        "return_mean": ret_mean,
+        "return_ci95": ret_ci,
+        "success_mean": statistics.fmean(success) if success else None,
+        "median_wall_seconds": statistics.median(float(r["wall_seconds"]) for r in runs if "wall_seconds" in r)
+        if any("wall_seconds" in r for r in runs) else None,
+    }
+
+
+def _fmt(value: Any, spec: str = ".1f") -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    return format(value, spec)
+
+
+def machine() -> dict[str, Any]:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        import torch
+
+        torch_version = torch.__version__
+    except ImportError:  # pragma: no cover
+        torch_version = "?"
+    return {"cpu": cpu, "cores": os.cpu_count(), "torch": torch_version, "python": platform.python_version()}
+
+
+def format_table(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
+    m = meta["machine"]
+    lines = [
+        f"Measured {meta['date']} on {m['cpu']} ({m['cores']} cores), torch {m['torch']}, "
+        f"1 torch thread per run, {meta['jobs']} runs at a time.",
+        "",
+        f"Command: `{meta['command']}`",
+        "",
+        "| recipe | threshold | frame budget | seeds solved | median s to threshold | median frames to threshold "
+        "| final eval return (mean ± 95% CI) | final success rate | median run wall s |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        pre = f" (incl. {r['pretrain_seconds']:.1f} s pretraining)" if r.get("pretrain_seconds") else ""
+        lines.append(
+            f"| {r['recipe']} | {_fmt(r['threshold'], 'g')} | {_fmt(r['frames'], 'd')} "
+            f"| {r['solved']}/{r['seeds']}{' (' + str(r['failed_runs']) + ' crashed)' if r['failed_runs'] else ''} "
+            f"| {_fmt(r['median_solve_seconds'])}{pre} | {_fmt(r['median_solve_frames'], '.0f')} "
+            f"| {_fmt(r['return_mean'], '.2f')} ± {_fmt(r['return_ci95'], '.2f')} "
+            f"| {_fmt(r['success_mean'], '.2f')} | {_fmt(r['median_wall_seconds'])} |"
+        )
+    lines.append("")
+    lines.append("Median times and frames are over the solved seeds only; time to threshold is training wall "
+                 "time (warm-up, encoder fit and pre-training included, evaluation excluded). Final return and "
+                 "success are the last greedy evaluation of each seed (after `stop_on_solve`, i.e. at the solve "
+                 "point for solved seeds), averaged over seeds.")
+    return "\n".join(lines) + "\n"
+
+
+def _frame_budget(name: str) -> int | None:
+    import yaml
+
+    data = yaml.safe_load((CONFIGS / f"{name}.yaml").read_text()) or {}
+    return data.get("frames")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("names", nargs="*", help="recipe names (default: every recipes/configs/*.yaml)")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    parser.add_argument("--jobs", type=int, default=2, help="runs at a time (one core each)")
+    parser.add_argument("--out", default="results/recipes")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="extra config override for every run")
+    args = parser.parse_args(argv)
+    names = args.names or recipe_names()
+    unknown = [n for n in names if not (CONFIGS / f"{n}.yaml").is_file()]
+    if unknown:
+        parser.error(f"unknown recipe(s) {unknown}; known: {recipe_names()}")
+    out = Path(args.out)
+    if not out.is_absolute():
+        out = ROOT / out
+    out.mkdir(parents=True, exist_ok=True)
+    pretrain = {n: ensure_trunk(CONFIGS / f"{n}.yaml") for n in names}
+    results: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
+    jobs = [(n, s) for n in names for s in args.seeds]
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        futures = {pool.submit(run_one, n, s, out, args.overrides): (n, s) for n, s in jobs}
+        for fut in as_completed(futures):
+            n, s = futures[fut]
+            r = fut.result()
+            results[n].append(r)
+            if "error" in r:
+                print(f"{n} seed {s}: ERROR {r['error']}", flush=True)
+            else:
+                solved = (f"solved at {r['solve_frames']} frames, {r['solve_seconds'] + pretrain[n]:.1f} s"
+                          if r.get("solve_frames") is not None else "not solved")
+                print(f"{n} seed {s}: {solved}; final return {r['eval_return_mean']:.2f}, success "
+                      f"{r['eval_success_rate']}, {r['frames']} frames, wall {r['wall_seconds']:.1f} s", flush=True)
+    meta = {
+        "date": _dt.datetime.now().strftime("%Y-%m-%d %H:%M"),
+        "machine": machine(),
+        "jobs": args.jobs,
+        "command": " ".join(["python", "recipes/run_recipes.py", *map(shlex.quote, (argv if argv is not None else sys.argv[1:]))]),
+    }
+    rows = []
+    for n in names:
+        runs = sorted(results[n], key=lambda r: r["seed"])
+        row = build_row(n, runs, pretrain[n], _frame_budget(n))
+        rows.append(row)
+        (out / f"{n}.json").write_text(json.dumps({"recipe": n, "config": f"recipes/configs/{n}.yaml",
+                                                    "meta": meta, "row": row, "runs": runs}, indent=2))
+    # Keep rows of recipes measured earlier (not in this invocation) in the table.
+    for f in sorted(out.glob("*.json")):
+        if f.stem not in names and (CONFIGS / f"{f.stem}.yaml").is_file():
+            try:
+                rows.append(json.loads(f.read_text())["row"] | {"recipe": f.stem})
+            except (KeyError, json.JSONDecodeError):
+                pass
+    rows.sort(key=lambda r: r["recipe"])
+    table = format_table(rows, meta)
+    (out / "table.md").write_text(table)
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
