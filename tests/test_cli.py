@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import json
 
+import gymnasium as gym
+import numpy as np
 import pytest
 import yaml
+from gymnasium import spaces
 
 from torchrl_elm.cli import main
 
@@ -96,3 +99,47 @@ def test_a_budget_with_no_frames_after_warm_up_is_rejected(tmp_path, capsys):
             "--set", "frames=500", "--set", "init_random_frames=1000", "--set", "progress=false"]
     assert main(argv) == 2
     assert "leaves no frames after the 1000 warm-up frames" in capsys.readouterr().err
+
+
+class TinyRenderEnv(gym.Env):
+    """A vector-observation env that only shows its state through ``render()``."""
+
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(self, render_mode=None):
+        self.render_mode = render_mode
+        self.observation_space = spaces.Box(-1, 1, (2,), np.float32)
+        self.action_space = spaces.Discrete(2)
+        self.x = 0
+
+    def reset(self, seed=None, options=None):
+        super().reset(seed=seed)
+        self.x = 0
+        return np.zeros(2, np.float32), {}
+
+    def step(self, action):
+        self.x += 1 if action else -1
+        return np.array([self.x / 3, 0], np.float32), float(self.x >= 3), abs(self.x) >= 3, False, {}
+
+    def render(self):
+        image = np.zeros((16, 16, 3), np.uint8)
+        image[:, 8 + 2 * self.x] = 255
+        return image
+
+
+def test_from_pixels_observes_render_frames(tmp_path):
+    if "TinyRender-v0" not in gym.registry:
+        gym.register("TinyRender-v0", entry_point=TinyRenderEnv, max_episode_steps=20)
+    out = tmp_path / "pixels"
+    argv = ["train", "--env", "TinyRender-v0", "--from-pixels", "--model", "lrf", "--out", str(out),
+            "--set", "image_size=16", "--set", "model_kwargs.num_maps=2", *TINY]
+    assert main(argv) == 0
+    assert yaml.safe_load((out / "config.yaml").read_text())["from_pixels"] is True
+
+
+def test_module_prefixed_env_id(tmp_path):
+    out = tmp_path / "prefixed"
+    argv = ["train", "--env", "envs:torchrl_elm/Maze-v0", "--model", "elm", "--out", str(out),
+            "--set", "env_kwargs.size=5", "--set", "image_size=16", *TINY, *TINY_MODELS["elm"]]
+    assert main(argv) == 0
+    assert json.loads((out / "summary.json").read_text())["threshold"] == 0.9
