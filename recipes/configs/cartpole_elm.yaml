@@ -10,6 +10,6 @@ init_random_frames: 500
 encoder_fit_frames: 500
 eps_frames: 5000
 eval_interval: 1000
-eval_episodes: 5
+eval_episodes: 10
 threshold: 475.0
 stop_on_solve: true

@@ -15,7 +15,7 @@ bellman_iterations: 1
 init_random_frames: 4000
 encoder_fit_frames: 4000
 eval_interval: 1000
-eval_episodes: 10
+eval_episodes: 20
 stop_on_solve: true
 gamma: 0.0
 frames: 15000

@@ -3,14 +3,14 @@ env_kwargs: {links: 2, joint_steps: 8, success_radius: 0.25}
 image_size: 32
 model: lrf
 model_kwargs: {num_maps: 16, filter_size: 5, pool_size: 3, pool_stride: 3}
-ridge: 0.001
+ridge: 0.01
 frames_per_batch: 1000
 bellman_iterations: 10
 init_random_frames: 4000
 encoder_fit_frames: 4000
 eval_interval: 1000
-eval_episodes: 10
+eval_episodes: 20
 stop_on_solve: true
-gamma: 0.95
-frames: 12000
+gamma: 0.8
+frames: 30000
 eps_frames: 5000
