@@ -90,9 +90,22 @@ def ensure_trunk(config: Path, log=print) -> float:
     return 0.0
 
 
-def run_one(name: str, seed: int, out: Path, extra: list[str]) -> dict[str, Any]:
-    """One training subprocess; returns its summary (or an ``error`` record)."""
+def _load_run(run_dir: Path) -> dict[str, Any]:
+    summary = json.loads((run_dir / "summary.json").read_text())
+    wall = run_dir / "wall_seconds.txt"
+    if wall.is_file():
+        summary["wall_seconds"] = float(wall.read_text())
+    return summary
+
+
+def run_one(name: str, seed: int, out: Path, extra: list[str], resume: bool = False) -> dict[str, Any]:
+    """One training subprocess; returns its summary (or an ``error`` record).
+
+    With ``resume``, a run folder that already holds a ``summary.json`` is collected, not rerun.
+    """
     run_dir = out / name / f"s{seed}"
+    if resume and (run_dir / "summary.json").is_file():
+        return _load_run(run_dir) | {"resumed": True}
     cmd = [sys.executable, "-m", "torchrl_elm", "train", "--config", str(CONFIGS / f"{name}.yaml"),
            "--seed", str(seed), "--out", str(run_dir), "--set", "progress=false"]
     for item in extra:
@@ -106,9 +119,8 @@ def run_one(name: str, seed: int, out: Path, extra: list[str]) -> dict[str, Any]
     if proc.returncode != 0 or not summary_file.is_file():
         return {"seed": seed, "error": f"exit code {proc.returncode}, see {run_dir / 'stdout.log'}",
                 "wall_seconds": wall}
-    summary = json.loads(summary_file.read_text())
-    summary["wall_seconds"] = wall
-    return summary
+    (run_dir / "wall_seconds.txt").write_text(f"{wall:.3f}")
+    return _load_run(run_dir)
 
 
 def build_row(name: str, runs: list[dict[str, Any]], pretrain_seconds: float = 0.0,
@@ -205,6 +217,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--jobs", type=int, default=2, help="runs at a time (one core each)")
     parser.add_argument("--out", default="results/recipes")
+    parser.add_argument("--resume", action="store_true",
+                        help="collect runs that already have a summary.json in --out instead of rerunning them")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="extra config override for every run")
     args = parser.parse_args(argv)
@@ -220,12 +234,14 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
     jobs = [(n, s) for n in names for s in args.seeds]
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        futures = {pool.submit(run_one, n, s, out, args.overrides): (n, s) for n, s in jobs}
+        futures = {pool.submit(run_one, n, s, out, args.overrides, args.resume): (n, s) for n, s in jobs}
         for fut in as_completed(futures):
             n, s = futures[fut]
             r = fut.result()
             results[n].append(r)
-            if "error" in r:
+            if r.get("resumed"):
+                print(f"{n} seed {s}: collected from {out / n / f's{s}'}", flush=True)
+            elif "error" in r:
                 print(f"{n} seed {s}: ERROR {r['error']}", flush=True)
             else:
                 solved = (f"solved at {r['solve_frames']} frames, {r['solve_seconds'] + pretrain[n]:.1f} s"

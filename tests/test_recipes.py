@@ -98,3 +98,13 @@ def test_mean_ci():
     assert m == 1.0 and h == 0.0
     m, h = rr.mean_ci([0.0, 2.0])
     assert m == 1.0 and h == pytest.approx(12.706 * 2 ** 0.5 / 2 ** 0.5)
+
+
+def test_resume_collects_existing_runs(tmp_path):
+    rr = _runner()
+    run_dir = tmp_path / "maze_helm" / "s3"
+    run_dir.mkdir(parents=True)
+    (run_dir / "summary.json").write_text(json.dumps({"seed": 3, "solve_frames": 5000, "solve_seconds": 9.0}))
+    (run_dir / "wall_seconds.txt").write_text("12.5")
+    r = rr.run_one("maze_helm", 3, tmp_path, [], resume=True)
+    assert r["resumed"] and r["solve_frames"] == 5000 and r["wall_seconds"] == 12.5

@@ -12,5 +12,5 @@ eval_interval: 1000
 eval_episodes: 20
 stop_on_solve: true
 gamma: 0.8
-frames: 30000
+frames: 20000
 eps_frames: 5000
