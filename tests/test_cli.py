@@ -143,3 +143,15 @@ def test_module_prefixed_env_id(tmp_path):
             "--set", "env_kwargs.size=5", "--set", "image_size=16", *TINY, *TINY_MODELS["elm"]]
     assert main(argv) == 0
     assert json.loads((out / "summary.json").read_text())["threshold"] == 0.9
+
+
+def test_chelm_loads_a_saved_trunk_with_its_own_architecture(tmp_path):
+    from torchrl_elm.modules import ConvTrunk
+
+    path = tmp_path / "trunk.pt"
+    ConvTrunk(in_channels=3, channels=(4, 8), kernel_sizes=(3, 3), strides=(2, 2)).save(path)
+    out = tmp_path / "chelm"
+    argv = ["train", "--env", "torchrl_elm/Maze-v0", "--model", "chelm", "--out", str(out),
+            "--set", "env_kwargs.size=5", "--set", "image_size=16", "--set", f"model_kwargs.trunk={path}",
+            *TINY, *TINY_MODELS["chelm"]]
+    assert main(argv) == 0

@@ -41,7 +41,7 @@ TINY = ["frames=120", "frames_per_batch=40", "init_random_frames=40", "encoder_f
         "env_kwargs.size=5", "image_size=16", "model_kwargs.num_features=32"]
 ENV = "torchrl_elm/Maze-v0"
 SCALARS = ["train/loss_td", "train/td_error_rmse", "train/q_mean", "train/target_mean", "train/epsilon",
-           "time/solve_seconds", "time/train_seconds",
+           "time/update_seconds", "time/train_seconds",
            "eval/return_mean", "eval/return_std", "eval/episode_length", "eval/success_rate"]
 TRAIN_STEPS = [80, 120]  # one solve per collector batch after the 40 warm-up frames
 EVAL_STEPS = {80, 120}  # eval_interval=80, the last batch, and the final (video) evaluation

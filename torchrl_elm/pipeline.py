@@ -154,12 +154,12 @@ def _make_model(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> Featur
         if cfg.model == "lrf":
             return LRFEncoder(**common, **kwargs)
         trunk = kwargs.pop("trunk", None)
-        trunk_kwargs = kwargs.pop("trunk_kwargs", {})
+        trunk_kwargs = kwargs.pop("trunk_kwargs")
         if trunk is None:  # no weights given: a seeded, frozen random conv trunk
             torch.manual_seed(cfg.seed)
-            trunk = ConvTrunk(in_channels=in_shape[0], **trunk_kwargs)
-            trunk_kwargs = None
-        return CHELMEncoder(trunk=trunk, trunk_kwargs=trunk_kwargs or None, **common, **kwargs)
+            return CHELMEncoder(trunk=ConvTrunk(in_channels=in_shape[0], **trunk_kwargs), **common, **kwargs)
+        # A weights file: its own saved architecture, unless the user spelled one out.
+        return CHELMEncoder(trunk=trunk, trunk_kwargs=cfg.model_kwargs.get("trunk_kwargs"), **common, **kwargs)
     except TypeError as err:
         raise ConfigError(f"bad model_kwargs for model {cfg.model!r}: {err}") from err
 

@@ -125,7 +125,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         metrics = agent.loss.solve_(_solve_data(rb, cfg))
         train_metrics = {f"train/{k}": float(v) for k, v in metrics.items()}
         train_metrics["train/epsilon"] = float(agent.exploration.eps)
-        train_metrics["time/solve_seconds"] = time.perf_counter() - tic
+        train_metrics["time/update_seconds"] = time.perf_counter() - tic
         train_metrics["time/train_seconds"] = clock.seconds
         if episode_returns:
             train_metrics["train/episode_return"] = sum(episode_returns[-10:]) / len(episode_returns[-10:])
