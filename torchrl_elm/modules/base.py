@@ -34,8 +34,8 @@ def as_float_input(x: Tensor, *, name: str = "input") -> Tensor:
 class FeatureModule(TensorDictModuleBase):
     """Frozen feature map from ``in_key`` to ``out_key`` accepting any leading batch dims.
 
-    Subclasses set ``self.in_shape`` (the trailing input shape, e.g. ``(d,)`` or ``(C, H, W)``)
-    and implement :meth:`_encode_flat` on a ``(N, *in_shape)`` float tensor returning
+    Subclasses pass ``in_shape`` (the trailing input shape, e.g. ``d`` or ``(C, H, W)``) to this
+    constructor and implement :meth:`_encode_flat` on a ``(N, *in_shape)`` float tensor returning
     ``(N, out_features)``. Random weights are buffers; nothing is an ``nn.Parameter``.
 
     Examples:
@@ -48,10 +48,21 @@ class FeatureModule(TensorDictModuleBase):
 
     in_shape: tuple[int, ...]
 
-    def __init__(self, *, in_key: NestedKey = "observation", out_key: NestedKey = "hidden") -> None:
+    def __init__(
+        self,
+        *,
+        in_shape: int | Sequence[int],
+        in_key: NestedKey = "observation",
+        out_key: NestedKey = "hidden",
+        image: bool = False,
+    ) -> None:
+        """Sets the keys and the validated trailing input shape (``(C, H, W)`` when ``image``)."""
         super().__init__()
         self.in_keys = [in_key]
         self.out_keys = [out_key]
+        self.in_shape = normalize_shape(in_shape)
+        if image and len(self.in_shape) != 3:
+            raise ValueError(f"in_shape must be (C, H, W), got {in_shape!r}")
 
     @property
     def out_features(self) -> int:

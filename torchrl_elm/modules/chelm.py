@@ -12,7 +12,7 @@ import torch
 from tensordict.utils import NestedKey
 from torch import Tensor, nn
 
-from torchrl_elm.modules.base import FeatureModule, iter_batches, normalize_shape
+from torchrl_elm.modules.base import FeatureModule, iter_batches
 from torchrl_elm.modules.conv_trunk import ConvTrunk
 from torchrl_elm.modules.helm import FitData, HELMEncoder, flat_fit_batch, require_reiterable
 
@@ -80,10 +80,7 @@ class CHELMEncoder(FeatureModule):
         in_key: NestedKey = "observation",
         out_key: NestedKey = "hidden",
     ) -> None:
-        super().__init__(in_key=in_key, out_key=out_key)
-        self.in_shape = normalize_shape(in_shape)
-        if len(self.in_shape) != 3:
-            raise ValueError(f"in_shape must be (C, H, W), got {in_shape!r}")
+        super().__init__(in_shape=in_shape, in_key=in_key, out_key=out_key, image=True)
         if isinstance(trunk, (str, os.PathLike)):
             kwargs = {"in_channels": self.in_shape[0], **(trunk_kwargs or {})}
             trunk = ConvTrunk.load(trunk, **kwargs)

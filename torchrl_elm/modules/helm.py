@@ -10,7 +10,7 @@ from tensordict import TensorDictBase
 from tensordict.utils import NestedKey
 from torch import Tensor
 
-from torchrl_elm.modules.base import FeatureModule, iter_batches, normalize_shape
+from torchrl_elm.modules.base import FeatureModule, iter_batches
 from torchrl_elm.modules.fista import FISTA_VARIANTS, FistaVariant, fista_lasso
 from torchrl_elm.modules.random_features import (
     check_positive_float,
@@ -144,8 +144,7 @@ class HELMEncoder(FeatureModule):
         in_key: NestedKey = "observation",
         out_key: NestedKey = "hidden",
     ) -> None:
-        super().__init__(in_key=in_key, out_key=out_key)
-        self.in_shape = normalize_shape(in_shape)
+        super().__init__(in_shape=in_shape, in_key=in_key, out_key=out_key)
         if isinstance(hidden_sizes, (int, str)) or not isinstance(hidden_sizes, Sequence):
             raise TypeError(f"hidden_sizes must be a sequence of positive ints, got {hidden_sizes!r}")
         self.hidden_sizes = tuple(

@@ -10,7 +10,7 @@ import torch.nn.functional as F
 from tensordict.utils import NestedKey
 from torch import Tensor
 
-from torchrl_elm.modules.base import FeatureModule, normalize_shape
+from torchrl_elm.modules.base import FeatureModule
 from torchrl_elm.modules.random_features import check_positive_int, orthonormalize
 
 ChannelMode = Literal["sequential", "parallel"]
@@ -76,10 +76,7 @@ class LRFEncoder(FeatureModule):
         in_key: NestedKey = "observation",
         out_key: NestedKey = "hidden",
     ) -> None:
-        super().__init__(in_key=in_key, out_key=out_key)
-        self.in_shape = normalize_shape(in_shape)
-        if len(self.in_shape) != 3:
-            raise ValueError(f"in_shape must be (C, H, W), got {in_shape!r}")
+        super().__init__(in_shape=in_shape, in_key=in_key, out_key=out_key, image=True)
         c, h, w = self.in_shape
         self.num_maps = check_positive_int(num_maps, "num_maps")
         self.filter_size = check_positive_int(filter_size, "filter_size")

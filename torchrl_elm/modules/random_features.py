@@ -10,7 +10,7 @@ import torch
 from tensordict.utils import NestedKey
 from torch import Tensor
 
-from torchrl_elm.modules.base import FeatureModule, normalize_shape
+from torchrl_elm.modules.base import FeatureModule
 
 Activation = Literal["sigmoid", "tanh", "relu", "rbf", "linear"]
 _ACTIVATIONS = ("sigmoid", "tanh", "relu", "rbf", "linear")
@@ -117,8 +117,7 @@ class RandomFeatures(FeatureModule):
         in_key: NestedKey = "observation",
         out_key: NestedKey = "hidden",
     ) -> None:
-        super().__init__(in_key=in_key, out_key=out_key)
-        self.in_shape = normalize_shape(in_shape)
+        super().__init__(in_shape=in_shape, in_key=in_key, out_key=out_key)
         self.num_features = check_positive_int(num_features, "num_features")
         if activation not in _ACTIVATIONS:
             raise ValueError(f"unknown activation {activation!r}; expected one of {_ACTIVATIONS}")

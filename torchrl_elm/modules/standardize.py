@@ -42,9 +42,8 @@ class Standardized(FeatureModule):
     def __init__(self, encoder: FeatureModule, *, min_std: float = 1e-6) -> None:
         if not isinstance(encoder, FeatureModule):
             raise TypeError(f"encoder must be a FeatureModule, got {type(encoder).__name__}")
-        super().__init__(in_key=encoder.in_keys[0], out_key=encoder.out_keys[0])
+        super().__init__(in_shape=encoder.in_shape, in_key=encoder.in_keys[0], out_key=encoder.out_keys[0])
         self.encoder = encoder
-        self.in_shape = encoder.in_shape
         self.min_std = float(min_std)
         self.register_buffer("mean", torch.zeros(self.in_shape))
         self.register_buffer("std", torch.ones(self.in_shape))
