@@ -23,7 +23,8 @@ def make_torchrl_env(env_id: str, *, info_keys: tuple[str, ...] = ("is_success",
     Examples:
         >>> from envs.torchrl_env import make_torchrl_env
         >>> env = make_torchrl_env("torchrl_elm/Maze-v0", size=5)
-        >>> td = env.rollout(3)
+        >>> _ = env.set_seed(0)
+        >>> td = env.rollout(3, break_when_any_done=False)
         >>> td["next", "is_success"].shape
         torch.Size([3])
     """

@@ -92,7 +92,9 @@ def test_determinism(env_id):
 def test_torchrl_check_env_specs_and_is_success(env_id):
     env = make_torchrl_env(env_id)
     check_env_specs(env)
-    td = env.rollout(4)
+    env.set_seed(0)
+    # Random actions may finish an episode within 4 steps: keep going through the auto-reset.
+    td = env.rollout(4, break_when_any_done=False)
     assert td["pixels"].shape == (4, 64, 64, 3) and td["pixels"].dtype == torch.uint8
     assert td["next", "is_success"].dtype == torch.bool
 
