@@ -79,7 +79,7 @@ def _base_env(cfg: TrainConfig) -> GymEnv:
 
 
 def _reports_success(cfg: TrainConfig) -> bool:
-    """Whether the env's info dict carries ``is_success`` (probed once with gymnasium)."""
+    """Whether the env's info dict carries ``is_success``, probed by one reset of a throwaway env."""
     _import_project_envs(cfg.env)
     probe = gymnasium.make(cfg.env, **cfg.env_kwargs)
     try:
