@@ -112,14 +112,24 @@ class RidgeFactor:
             rhs = rhs + self.penalty[:, :, None] * prior
         if self.solver == "eigh":
             return self._eig_apply(rhs)
+        if not self.eig_index.numel():
+            return _cholesky_apply(self.chol, rhs)
         solution = torch.empty_like(rhs)
         done = torch.ones(rhs.shape[0], dtype=torch.bool, device=rhs.device)
         done[self.eig_index] = False
         if done.any():
-            solution[done] = torch.cholesky_solve(rhs[done], self.chol[done])
+            solution[done] = _cholesky_apply(self.chol[done], rhs[done])
         if self.eig_index.numel():
             solution[self.eig_index] = self._eig_apply(rhs[self.eig_index])
         return solution
+
+
+def _cholesky_apply(chol: Tensor, rhs: Tensor) -> Tensor:
+    """``(L Lᵀ)⁻¹ rhs`` by two triangular solves (several times faster than ``cholesky_solve``
+    for the few right-hand sides of a Q-head on CPU)."""
+    return torch.linalg.solve_triangular(
+        chol.mT, torch.linalg.solve_triangular(chol, rhs, upper=False), upper=True
+    )
 
 
 def solve_normal_equations(
