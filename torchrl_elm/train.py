@@ -66,6 +66,12 @@ def _solve_data(rb: TensorDictReplayBuffer, cfg: TrainConfig):
     return rb.sample(cfg.solve_sample_size)
 
 
+def _encoded(agent: Agent, batch):
+    """``batch`` with its features cached (``LstsqQLoss.cache_features_``) and pixels dropped."""
+    agent.loss.cache_features_(batch)
+    return batch.exclude(agent.obs_key, ("next", agent.obs_key))
+
+
 def _evaluate(agent: Agent, env, cfg: TrainConfig, record: bool = False) -> EvalResult:
     return evaluate(agent.greedy, env, seeds=eval_seeds(cfg.seed, cfg.eval_episodes),
                     obs_key=agent.obs_key, record_first=record)
@@ -100,11 +106,14 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     clock.start()
     # Uniform random warm-up frames, then the unsupervised encoder fit (H-ELM autoencoders,
     # input standardisation; no gradients) before the collector first calls the policy.
+    # The encoder is frozen from then on, so each transition is encoded once, as it is stored:
+    # the buffer holds features instead of pixels, and solves never re-run the encoder.
     warm_up = Collector(env, None, frames_per_batch=warmup, total_frames=warmup)  # None: random policy
-    rb.extend(next(iter(warm_up)).reshape(-1))
+    first = next(iter(warm_up)).reshape(-1)
     warm_up.shutdown()
     frames = warmup
-    agent.encoder.fit_(rb[:][agent.obs_key])
+    agent.encoder.fit_(first[agent.obs_key])
+    rb.extend(_encoded(agent, first))
     metrics = agent.loss.solve_(_solve_data(rb, cfg))
 
     solve_frames = solve_seconds = None
@@ -116,7 +125,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     result: EvalResult | None = None
     for batch in collector:
         flat = batch.reshape(-1)
-        rb.extend(flat)
+        rb.extend(_encoded(agent, flat))
         frames += flat.numel()
         agent.exploration.step(flat.numel())
         done = flat["next", "done"].squeeze(-1)

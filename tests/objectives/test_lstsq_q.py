@@ -62,6 +62,27 @@ def test_solve_reduces_the_td_error_of_its_data():
     assert after < 0.8 * before
 
 
+def test_cached_features_give_the_same_solve_without_the_observations():
+    fresh, cached = LstsqQLoss(make_actor(), gamma=0.9), LstsqQLoss(make_actor(), gamma=0.9)
+    data = make_data(n=300)
+    stored = cached.cache_features_(data.clone()).exclude("observation", ("next", "observation"))
+    assert stored["hidden"].shape == stored["next", "hidden"].shape == (300, 16)
+    fresh.solve_(data)
+    cached.solve_(stored)  # would fail without the observations if features were recomputed
+    torch.testing.assert_close(cached.head.beta, fresh.head.beta)
+    torch.testing.assert_close(cached(stored)["loss_td"], fresh(data)["loss_td"])
+
+
+def test_partial_cache_is_ignored_and_features_recomputed():
+    loss = LstsqQLoss(make_actor(), gamma=0.9)
+    data = make_data()
+    data["hidden"] = torch.zeros(64, 16)  # e.g. what a collector's policy wrote; no ("next", "hidden")
+    reference = LstsqQLoss(make_actor(), gamma=0.9)
+    loss.solve_(data)
+    reference.solve_(data.exclude("hidden"))
+    torch.testing.assert_close(loss.head.beta, reference.head.beta)
+
+
 @pytest.mark.parametrize("when", ["before", "after"])
 def test_set_keys_before_and_after_make_value_estimator(when):
     loss = LstsqQLoss(make_actor(), gamma=0.0, bellman_iterations=1)

@@ -56,6 +56,11 @@ class LstsqQLoss(LossModule):
       * ``"online"``: ``data`` is a new batch; the statistics decay by ``decay`` and the batch is
         added, then one solve.
 
+    Features are frozen once the encoder is fitted, so they can be computed once per transition:
+    :meth:`cache_features_` writes them into a batch (under the head's input key, for ``td`` and
+    ``td["next"]``) before it goes into the replay buffer, and every later solve reads them
+    instead of re-running the encoder on the pixels. Data that holds both is used as is.
+
     ``forward(td)`` is pure: it returns ``loss_td`` (mean squared TD error of the taken actions
     under the target head), ``td_error_rmse``, ``q_mean`` and ``target_mean``, and changes neither
     the input nor any weight.
@@ -201,6 +206,39 @@ class LstsqQLoss(LossModule):
         out = self.value_network(tensordict.clone(False))
         return out.get(self.features_key)
 
+    def cache_features_(self, tensordict: TensorDictBase) -> TensorDictBase:
+        """Writes the head's input features of ``td`` and ``td["next"]`` into ``td``, in place.
+
+        Call it on each batch before it is stored, once the encoder is fitted (frozen); solves
+        then skip the encoder. Returns ``tensordict``.
+
+        Examples:
+            >>> from tensordict.nn import TensorDictSequential
+            >>> from torchrl.data import OneHot
+            >>> from torchrl_elm.modules import LstsqHead, RandomFeatures
+            >>> net = QValueActor(TensorDictSequential(
+            ...     RandomFeatures(in_shape=4, num_features=8, seed=0),
+            ...     LstsqHead(in_features=8, out_features=2, per_output=True)), spec=OneHot(2))
+            >>> td = TensorDict({"observation": torch.randn(3, 4),
+            ...                  "next": {"observation": torch.randn(3, 4)}}, batch_size=[3])
+            >>> LstsqQLoss(net).cache_features_(td)["next", "hidden"].shape
+            torch.Size([3, 8])
+        """
+        key = self.features_key
+        with torch.no_grad():
+            features = torch.cat([self._features(c) for c in self._chunks(tensordict)])
+            next_features = torch.cat([self._features(c.get("next")) for c in self._chunks(tensordict)])
+        tensordict.set(key, features.reshape(*tensordict.shape, -1))
+        tensordict.set(("next", key), next_features.reshape(*tensordict.shape, -1))
+        return tensordict
+
+    def _cached_or_computed(self, chunk: TensorDictBase) -> tuple[Tensor, Tensor]:
+        key = self.features_key
+        features, next_features = chunk.get(key, None), chunk.get(("next", key), None)
+        if features is None or next_features is None:
+            features, next_features = self._features(chunk), self._features(chunk.get("next"))
+        return features, next_features
+
     def _chunks(self, data: TensorDictBase | Iterable[TensorDictBase]) -> Iterable[TensorDictBase]:
         batches = [data] if isinstance(data, TensorDictBase) else data
         for batch in batches:
@@ -222,8 +260,7 @@ class LstsqQLoss(LossModule):
         if chunk.get(keys.steps_to_next_obs, None) is not None:
             transition.set(keys.steps_to_next_obs, chunk.get(keys.steps_to_next_obs))
         with torch.no_grad():
-            features = self._features(chunk)
-            next_features = self._features(chunk.get("next"))
+            features, next_features = self._cached_or_computed(chunk)
         action = chunk.get(keys.action)
         if action.shape == (*features.shape[:-1], self.head.out_features) and self.head.out_features > 1:
             # One-hot from TorchRL. QValueModule marks every tied maximum; the env executes the
