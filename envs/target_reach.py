@@ -65,7 +65,8 @@ class TargetReachEnv(ShortestPathOracle, PixelEnv):
 
     * **State**: joint angles on a grid of ``joint_steps`` values per joint (joints turn freely
       and wrap around; no self-collision) and the target, the end-effector position of another
-      random grid configuration (so it is always reachable). Image: blue arm from the image
+      random grid configuration (so it is always reachable) — any configuration, or one of a
+      fixed set of ``num_targets``. Image: blue arm from the image
       centre with a red end effector, green target disc whose radius is the success radius.
     * **Actions** (``Discrete(2 * links + 1)``): 0 no-op, ``2i + 1`` joint ``i`` +1 step,
       ``2i + 2`` joint ``i`` -1 step.
@@ -78,12 +79,18 @@ class TargetReachEnv(ShortestPathOracle, PixelEnv):
     * **Oracle**: the BFS distance from a configuration to the set of configurations within the
       radius is the wrap-around L1 distance to its nearest member; ``Q*(s, a) = gamma ** d(s')``.
 
-    Difficulty knobs: ``links`` (2 or 3), ``joint_steps`` (grid resolution), ``success_radius``.
+    Difficulty knobs: ``links`` (2 or 3), ``joint_steps`` (grid resolution), ``success_radius``,
+    ``num_targets`` (how many target positions there are to learn).
 
     Args:
         links: number of links, 2 or 3.
         joint_steps: grid steps per joint revolution, in ``[8, 72]`` (default 24: 15 degrees).
         success_radius: success distance as a fraction of the total reach, in ``[0.02, 0.5]``.
+        num_targets: ``None`` (default): each episode's target is a uniformly random grid
+            configuration. An int ``k``: it is one of ``k`` configurations, drawn once (without
+            replacement) by ``numpy.random.default_rng(target_set_seed)``, the same set for
+            every episode, env seed and instance.
+        target_set_seed: seed of that set.
         image_size: observation side in pixels.
         render_mode: ``None`` or ``"rgb_array"``.
         render_size: side of rendered frames (defaults to ``image_size``).
@@ -96,6 +103,9 @@ class TargetReachEnv(ShortestPathOracle, PixelEnv):
         7
         >>> env.unwrapped.q_star(0.9).shape
         (7,)
+        >>> env = gymnasium.make("torchrl_elm/TargetReach-v0", num_targets=4)
+        >>> env.unwrapped.target_set.shape
+        (4, 2)
     """
 
     state_type = ReachState
@@ -106,6 +116,8 @@ class TargetReachEnv(ShortestPathOracle, PixelEnv):
         links: int = 2,
         joint_steps: int = 24,
         success_radius: float = 0.1,
+        num_targets: int | None = None,
+        target_set_seed: int = 0,
         image_size: int = 64,
         render_mode: str | None = None,
         render_size: int | None = None,
@@ -120,6 +132,7 @@ class TargetReachEnv(ShortestPathOracle, PixelEnv):
         self.links = int(links)
         self.joint_steps = check_int("joint_steps", joint_steps, 8, 72)
         self.success_radius = check_float("success_radius", success_radius, 0.02, 0.5)
+        self.target_set = self._target_set(num_targets, target_set_seed)
         self._points = joint_positions(self.links, self.joint_steps)
         scale = REACH * self.image_size
         center = (self.image_size - 1) / 2.0
@@ -132,6 +145,17 @@ class TargetReachEnv(ShortestPathOracle, PixelEnv):
         self._state: ReachState | None = None
         self._goal_configs: np.ndarray | None = None
 
+    def _target_set(self, num_targets: int | None, seed: int) -> np.ndarray | None:
+        """The ``(num_targets, links)`` joint indices of the fixed targets, or ``None``."""
+        if num_targets is None:
+            return None
+        configs = self.joint_steps**self.links
+        k = check_int("num_targets", num_targets, 1, configs)
+        chosen = np.random.default_rng(check_int("target_set_seed", seed, 0)).choice(configs, k, replace=False)
+        targets = np.stack(np.unravel_index(np.sort(chosen), (self.joint_steps,) * self.links), axis=1)
+        targets.setflags(write=False)
+        return targets
+
     # -- dynamics -------------------------------------------------------------------------
     def _index(self, joints: tuple[int, ...]) -> int:
         return int(np.ravel_multi_index(joints, (self.joint_steps,) * self.links))
@@ -143,7 +167,10 @@ class TargetReachEnv(ShortestPathOracle, PixelEnv):
 
     def _draw_state(self, rng: np.random.Generator) -> ReachState:
         shape = (self.links,)
-        target = tuple(int(v) for v in rng.integers(self.joint_steps, size=shape))
+        if self.target_set is None:
+            target = tuple(int(v) for v in rng.integers(self.joint_steps, size=shape))
+        else:
+            target = tuple(int(v) for v in self.target_set[rng.integers(len(self.target_set))])
         while True:
             joints = tuple(int(v) for v in rng.integers(self.joint_steps, size=shape))
             if not self._within(joints, target):

@@ -27,6 +27,8 @@ BAD_KWARGS = [
     ("torchrl_elm/TargetReach-v0", {"links": 4}, ValueError, "links must be one of"),
     ("torchrl_elm/TargetReach-v0", {"joint_steps": 4}, ValueError, "joint_steps"),
     ("torchrl_elm/TargetReach-v0", {"success_radius": 0.0}, ValueError, "success_radius"),
+    ("torchrl_elm/TargetReach-v0", {"joint_steps": 8, "num_targets": 65}, ValueError, "num_targets must be in \\[1, 64\\]"),
+    ("torchrl_elm/TargetReach-v0", {"num_targets": 2.5}, TypeError, "num_targets must be an int"),
     ("torchrl_elm/ObjectSorting-v0", {"sort_by": "size"}, ValueError, "sort_by"),
     ("torchrl_elm/ObjectSorting-v0", {"n_classes": 7}, ValueError, "n_classes"),
     ("torchrl_elm/ObjectSorting-v0", {"objects_per_episode": 0}, ValueError, "objects_per_episode"),

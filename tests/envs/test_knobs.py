@@ -43,6 +43,31 @@ def test_reach_success_radius_grows_goal_set():
     assert sizes[0] < sizes[1]
 
 
+def test_reach_num_targets_draws_every_target_from_one_fixed_set():
+    env = make("torchrl_elm/TargetReach-v0", links=2, joint_steps=8, num_targets=3)
+    same = make("torchrl_elm/TargetReach-v0", links=2, joint_steps=8, num_targets=3)
+    other = make("torchrl_elm/TargetReach-v0", links=2, joint_steps=8, num_targets=3, target_set_seed=1)
+    allowed = {tuple(t) for t in env.unwrapped.target_set.tolist()}
+    assert len(allowed) == 3
+    assert allowed == {tuple(t) for t in same.unwrapped.target_set.tolist()}
+    assert allowed != {tuple(t) for t in other.unwrapped.target_set.tolist()}
+    seen = set()
+    for seed in range(40):
+        env.reset(seed=seed)
+        seen.add(env.unwrapped.get_state().target)
+    assert seen == allowed  # every episode's target is in the set, and all three occur
+
+
+def test_reach_random_targets_by_default():
+    env = make("torchrl_elm/TargetReach-v0", links=2, joint_steps=8)
+    assert env.unwrapped.target_set is None
+    targets = set()
+    for seed in range(40):
+        env.reset(seed=seed)
+        targets.add(env.unwrapped.get_state().target)
+    assert len(targets) > 20
+
+
 # -- Maze ----------------------------------------------------------------------------------
 @pytest.mark.parametrize("size", [5, 15])
 def test_maze_size(size):
