@@ -199,8 +199,8 @@ def format_table(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     lines.append("")
     lines.append("Median times and frames are over the solved seeds only; time to threshold is training wall "
                  "time (warm-up, encoder fit and pre-training included, evaluation excluded). Final return and "
-                 "success are the last greedy evaluation of each seed (after `stop_on_solve`, i.e. at the solve "
-                 "point for solved seeds), averaged over seeds.")
+                 "success are each seed's final greedy evaluation on held-out seeds (after training stopped), "
+                 "averaged over seeds.")
     return "\n".join(lines) + "\n"
 
 

@@ -44,7 +44,9 @@ SCALARS = ["train/loss_td", "train/td_error_rmse", "train/q_mean", "train/target
            "time/update_seconds", "time/train_seconds",
            "eval/return_mean", "eval/return_std", "eval/episode_length", "eval/success_rate"]
 TRAIN_STEPS = [80, 120]  # one solve per collector batch after the 40 warm-up frames
-EVAL_STEPS = {80, 120}  # eval_interval=80, the last batch, and the final (video) evaluation
+EVAL_STEPS = {80, 120}  # eval_interval=80 and the last batch
+FINAL = ["eval/final_return_mean", "eval/final_return_std", "eval/final_episode_length", "eval/final_success_rate"]
+"""The held-out final evaluation, logged once at the last step; the summary reports it."""
 
 
 def _cfg(tmp_path: Path, logger: str, name: str = "run"):
@@ -139,8 +141,10 @@ def test_wandb_offline_run_has_config_metrics_and_the_greedy_video(offline_wandb
     eval_rows = [row for row in history if "eval/return_mean" in row]
     eval_steps = [row["eval/step"] for row in eval_rows]
     assert eval_steps == sorted(eval_steps) and set(eval_steps) == EVAL_STEPS
-    assert eval_rows[-1]["eval/return_mean"] == pytest.approx(summary["eval_return_mean"])
-    assert eval_rows[-1]["eval/success_rate"] == pytest.approx(summary["eval_success_rate"])
+    (final_row,) = [row for row in history if FINAL[0] in row]
+    assert set(FINAL) <= set(final_row) and final_row["eval/step"] == 120
+    assert final_row["eval/final_return_mean"] == pytest.approx(summary["eval_return_mean"])
+    assert final_row["eval/final_success_rate"] == pytest.approx(summary["eval_success_rate"])
 
     (video_row,) = [row for row in history if "eval/video" in row]
     video = video_row["eval/video"]
@@ -199,11 +203,12 @@ def test_tensorboard_event_files_hold_the_eval_scalars(tmp_path):
     assert list(log_dir.glob("events.out.tfevents.*"))
     events = EventAccumulator(str(log_dir), size_guidance={"scalars": 0})
     events.Reload()
-    assert set(SCALARS) <= set(events.Tags()["scalars"])
+    assert set(SCALARS + FINAL) <= set(events.Tags()["scalars"])
     returns = events.Scalars("eval/return_mean")
     steps = [event.step for event in returns]
     assert steps == sorted(steps) and set(steps) == EVAL_STEPS
-    assert returns[-1].value == pytest.approx(summary["eval_return_mean"])
+    (final,) = events.Scalars("eval/final_return_mean")
+    assert final.step == 120 and final.value == pytest.approx(summary["eval_return_mean"])
     assert [event.step for event in events.Scalars("train/td_error_rmse")] == TRAIN_STEPS
 
 
@@ -223,7 +228,8 @@ def test_csv_is_the_default_with_one_file_per_scalar(tmp_path):
     evals = rows("eval/return_mean")
     steps = [step for step, _ in evals]
     assert steps == sorted(steps) and set(steps) == EVAL_STEPS
-    assert evals[-1][1] == pytest.approx(summary["eval_return_mean"])
+    assert rows("eval/final_return_mean") == [(120, pytest.approx(summary["eval_return_mean"]))]
+    assert all(len(rows(name)) == 1 for name in FINAL)
     assert [step for step, _ in rows("train/td_error_rmse")] == TRAIN_STEPS
     assert [len(rows(name)) for name in SCALARS[-4:]] == [len(evals)] * 4
     hparams = (scalars.parent / "texts" / "hparams0.txt").read_text()

@@ -7,7 +7,7 @@ from typing import Any
 
 from torchrl_elm.checkpoint import load_checkpoint
 from torchrl_elm.config import TrainConfig
-from torchrl_elm.evaluation import eval_seeds, evaluate
+from torchrl_elm.evaluation import evaluate, final_eval_seeds
 from torchrl_elm.pipeline import Agent, make_agent, make_env
 from torchrl_elm.video import write_video
 
@@ -25,7 +25,7 @@ def load_agent(path: str | Path) -> tuple[TrainConfig, Agent]:
 
 
 def evaluate_checkpoint(path: str | Path, *, episodes: int | None = None, video: str | None = None) -> dict[str, Any]:
-    """Greedy evaluation on the run's own evaluation seeds: reproduces the run's final figures.
+    """Greedy evaluation on the run's final (held-out) seeds: reproduces its summary's figures.
 
     Examples:
         >>> evaluate_checkpoint("runs/maze", episodes=5)  # doctest: +SKIP
@@ -33,7 +33,7 @@ def evaluate_checkpoint(path: str | Path, *, episodes: int | None = None, video:
     """
     cfg, agent = load_agent(path)
     n = episodes or cfg.eval_episodes
-    seeds = eval_seeds(cfg.seed, n)
+    seeds = final_eval_seeds(cfg.seed, n)
     env = make_env(cfg, seed=seeds[0])
     result = evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key, record_first=video is not None)
     env.close()

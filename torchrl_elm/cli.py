@@ -35,7 +35,7 @@ def _parser() -> argparse.ArgumentParser:
     train.add_argument("--config", help="YAML file of TrainConfig fields (a recipe)")
     train.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override any config field, e.g. --set ridge=0.01 --set model_kwargs.num_features=512")
-    evaluate = sub.add_parser("eval", help="evaluate a checkpoint greedily on the run's evaluation seeds")
+    evaluate = sub.add_parser("eval", help="evaluate a checkpoint greedily on the run's final (held-out) evaluation seeds")
     evaluate.add_argument("--checkpoint", required=True, help="run folder or checkpoint.pt")
     evaluate.add_argument("--episodes", type=int, help="number of episodes (default: the run's eval_episodes)")
     evaluate.add_argument("--video", help="write the first episode to FILE.gif or FILE.mp4")

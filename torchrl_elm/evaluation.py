@@ -14,9 +14,23 @@ EVAL_SEED_OFFSET = 1_000_000
 """Evaluation seeds are ``EVAL_SEED_OFFSET + 1000 * train_seed + episode``: never a training seed."""
 
 
+FINAL_SEED_OFFSET = 2_000_000
+"""Final (held-out) evaluation seeds are ``FINAL_SEED_OFFSET + 1000 * train_seed + episode``."""
+
+
 def eval_seeds(train_seed: int, episodes: int) -> list[int]:
-    """The evaluation seeds of a run trained with ``train_seed``."""
+    """The seeds of a run's periodic evaluations (which decide ``stop_on_solve``)."""
     return [EVAL_SEED_OFFSET + 1000 * train_seed + i for i in range(episodes)]
+
+
+def final_eval_seeds(train_seed: int, episodes: int) -> list[int]:
+    """The seeds of a run's final evaluation: held out, never used to decide anything in training.
+
+    Examples:
+        >>> set(final_eval_seeds(0, 20)) & set(eval_seeds(0, 20))
+        set()
+    """
+    return [FINAL_SEED_OFFSET + 1000 * train_seed + i for i in range(episodes)]
 
 
 @dataclass

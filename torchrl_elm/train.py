@@ -18,7 +18,7 @@ from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from torchrl_elm.checkpoint import rng_state, save_checkpoint
 from torchrl_elm.config import ConfigError, TrainConfig, save_config
-from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate
+from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate, final_eval_seeds
 from torchrl_elm.loggers import close_logger, log_metrics, log_video, make_logger
 from torchrl_elm.pipeline import Agent, env_reward_threshold, make_agent, make_env
 
@@ -72,9 +72,8 @@ def _encoded(agent: Agent, batch):
     return batch.exclude(agent.obs_key, ("next", agent.obs_key))
 
 
-def _evaluate(agent: Agent, env, cfg: TrainConfig, record: bool = False) -> EvalResult:
-    return evaluate(agent.greedy, env, seeds=eval_seeds(cfg.seed, cfg.eval_episodes),
-                    obs_key=agent.obs_key, record_first=record)
+def _evaluate(agent: Agent, env, seeds: list[int], record: bool = False) -> EvalResult:
+    return evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key, record_first=record)
 
 
 def train(cfg: TrainConfig) -> dict[str, Any]:
@@ -122,7 +121,6 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     progress = _progress(cfg, frames)
     collector = Collector(env, agent.policy, frames_per_batch=cfg.frames_per_batch,
                           total_frames=cfg.frames - frames, auto_register_policy_transforms=True)
-    result: EvalResult | None = None
     for batch in collector:
         flat = batch.reshape(-1)
         rb.extend(_encoded(agent, flat))
@@ -145,7 +143,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         if frames >= next_eval or frames >= cfg.frames:
             next_eval += cfg.eval_interval
             clock.pause()
-            result = _evaluate(agent, eval_env, cfg, record=True)
+            result = _evaluate(agent, eval_env, eval_seeds(cfg.seed, cfg.eval_episodes))
             log_metrics(logger, {f"eval/{k}": v for k, v in result.as_metrics().items()}, frames)
             solved = threshold is not None and result.return_mean >= threshold
             if solved and solve_frames is None:
@@ -158,8 +156,10 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     progress.close()
     clock.pause()
 
-    # The last batch (or the solving one, with stop_on_solve) was just evaluated: that is final.
-    final = result
+    # The periodic evaluations picked the stopping point, so the reported figures come from a
+    # final evaluation on held-out seeds (``torchrl-elm eval`` replays the same seeds).
+    final = _evaluate(agent, eval_env, final_eval_seeds(cfg.seed, cfg.eval_episodes), record=True)
+    log_metrics(logger, {f"eval/final_{k}": v for k, v in final.as_metrics().items()}, frames)
     log_video(logger, "eval/video", final.frames, frames)
     summary = {
         "env": cfg.env,
