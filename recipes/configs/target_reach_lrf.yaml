@@ -1,16 +1,16 @@
 env: torchrl_elm/TargetReach-v0
-env_kwargs: {links: 2, joint_steps: 8, success_radius: 0.25}
+env_kwargs: {links: 2, joint_steps: 8, success_radius: 0.25, num_targets: 4, max_episode_steps: 20}
 image_size: 32
 model: lrf
 model_kwargs: {num_maps: 16, filter_size: 5, pool_size: 3, pool_stride: 3}
 ridge: 0.01
 frames_per_batch: 1000
 bellman_iterations: 10
-init_random_frames: 4000
-encoder_fit_frames: 4000
+init_random_frames: 2000
+encoder_fit_frames: 2000
 eval_interval: 1000
 eval_episodes: 20
 stop_on_solve: true
 gamma: 0.8
-frames: 20000
-eps_frames: 5000
+frames: 12000
+eps_frames: 4000
