@@ -90,7 +90,11 @@ class TrainConfig:
     threshold: float | None = None
     """Mean evaluation return counted as solved; None uses the env's ``reward_threshold``."""
     stop_on_solve: bool = False
-    """Stop training at the first evaluation that reaches the threshold."""
+    """Stop training once ``stop_streak`` consecutive evaluations reach the threshold."""
+    stop_streak: int = 1
+    """Consecutive evaluations at or above the threshold that stop a ``stop_on_solve`` run (the
+    time to threshold is still the first of them): more than 1 guards against stopping on one
+    lucky evaluation."""
 
     seed: int = 0
     """Seed of the env, the encoder's random weights and exploration."""
@@ -167,7 +171,7 @@ def validate(cfg: TrainConfig) -> None:
     for name, hint in _fields().items():
         setattr(cfg, name, _check_type(name, getattr(cfg, name), hint))
     positive = ("image_size", "frame_stack", "frames", "frames_per_batch", "buffer_size",
-                "eps_frames", "eval_interval", "eval_episodes", "bellman_iterations")
+                "eps_frames", "eval_interval", "eval_episodes", "bellman_iterations", "stop_streak")
     for name in positive:
         if getattr(cfg, name) < 1:
             raise ConfigError(f"{name} must be >= 1, got {getattr(cfg, name)!r}")

@@ -116,6 +116,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     metrics = agent.loss.solve_(_solve_data(rb, cfg))
 
     solve_frames = solve_seconds = None
+    streak = 0  # consecutive evaluations at or above the threshold
     next_eval = cfg.eval_interval
     episode_returns: list[float] = []
     progress = _progress(cfg, frames)
@@ -146,11 +147,12 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
             result = _evaluate(agent, eval_env, eval_seeds(cfg.seed, cfg.eval_episodes))
             log_metrics(logger, {f"eval/{k}": v for k, v in result.as_metrics().items()}, frames)
             solved = threshold is not None and result.return_mean >= threshold
+            streak = streak + 1 if solved else 0
             if solved and solve_frames is None:
                 solve_frames, solve_seconds = frames, clock.seconds
                 log.info("solved at %d frames, %.1f s", frames, clock.seconds)
             clock.start()
-            if solved and cfg.stop_on_solve:
+            if cfg.stop_on_solve and streak >= cfg.stop_streak:
                 break
     collector.shutdown()
     progress.close()
