@@ -41,7 +41,7 @@ def test_config_loads_and_names_env_and_model(path):
     gymnasium.spec(cfg.env)  # raises for an unknown id
     assert cfg.model in MODELS
     assert path.stem.endswith("_" + cfg.model)
-    assert cfg.stop_on_solve
+    assert cfg.stop_on_solve and cfg.stop_streak == 3  # one stopping protocol for every recipe
     assert cfg.eval_interval <= 1000
     assert cfg.threads == 1
 

@@ -13,3 +13,4 @@ eval_interval: 1000
 eval_episodes: 10
 threshold: 475.0
 stop_on_solve: true
+stop_streak: 3

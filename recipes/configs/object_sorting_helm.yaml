@@ -14,6 +14,7 @@ encoder_fit_frames: 4000
 eval_interval: 1000
 eval_episodes: 20
 stop_on_solve: true
+stop_streak: 3
 gamma: 0.0
 frames: 15000
 eps_frames: 3000
