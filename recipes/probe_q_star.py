@@ -1,0 +1,113 @@
+"""Can a recipe's features represent its task's Q*? Fit the exact Q* by least squares and see.
+
+Separates the function approximator from Q-learning: the recipe's encoder (fitted on the sampled
+observations, as in training) and a per-action ``LstsqHead`` with the recipe's ridge are fitted to
+the env oracle's exact ``Q*(s, a)`` — one random action per sampled state, like one transition
+each — and scored on held-out states by the optimal-action rate: how often the argmax of the
+fitted Q is an optimal action. If that is low, fitted Q-iteration with the same features and data
+cannot do better, whatever its targets.
+
+Usage::
+
+    .venv/bin/python recipes/probe_q_star.py --config recipes/configs/target_reach_helm.yaml
+    .venv/bin/python recipes/probe_q_star.py --config recipes/configs/target_reach_helm.yaml \\
+        --set env_kwargs.num_targets=null --states 20000 40000
+
+Prints one line per training-set size and writes ``results/probes/<config stem>.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import gymnasium
+import torch
+from tensordict import TensorDict
+from torchrl.envs import GrayScale, ToTensorImage
+
+import envs  # noqa: F401  (registers the project's env ids)
+from torchrl_elm.config import load_config
+from torchrl_elm.machine import machine_info
+from torchrl_elm.modules import LstsqHead
+from torchrl_elm.pipeline import make_encoder
+from torchrl_elm.transforms import Resize
+
+
+def observations(raw, cfg) -> torch.Tensor:
+    """The pipeline's image transforms (ToTensorImage, GrayScale, Resize) on uint8 HWC frames."""
+    td = TensorDict(pixels=torch.as_tensor(raw), batch_size=[len(raw)])
+    transforms = [ToTensorImage(in_keys=["pixels"])]
+    if cfg.grayscale:
+        transforms.append(GrayScale(in_keys=["pixels"]))
+    transforms.append(Resize(cfg.image_size, cfg.image_size, in_keys=["pixels"]))
+    for t in transforms:
+        td = t(td)
+    return td["pixels"]
+
+
+def optimal_action_rate(encoder, head, obs, mask) -> float:
+    greedy = head.predict(encoder.encode(obs)).argmax(-1)
+    return float(mask[torch.arange(len(mask)), greedy].double().mean())
+
+
+def probe(cfg, train_states: int, test_states: int, seed: int) -> dict:
+    env = gymnasium.make(cfg.env, **cfg.env_kwargs).unwrapped
+    train = env.sample_eval_set(train_states, seed=seed, gamma=cfg.gamma)
+    test = env.sample_eval_set(test_states, seed=seed + 1, gamma=cfg.gamma)
+    x_train, x_test = observations(train["observations"], cfg), observations(test["observations"], cfg)
+    q_star = torch.as_tensor(train["q_star"])
+    action = torch.randint(q_star.shape[1], (train_states,), generator=torch.Generator().manual_seed(seed))
+
+    tic = time.perf_counter()
+    encoder = make_encoder(cfg, tuple(x_train.shape[1:]), "pixels").fit_(x_train)
+    features = encoder.encode(x_train)
+    head = LstsqHead(in_features=features.shape[-1], out_features=q_star.shape[1], per_output=True, ridge=cfg.ridge)
+    head.accumulate(features, q_star[torch.arange(train_states), action], action=action).solve_()
+    fit_seconds = time.perf_counter() - tic
+    rmse = float((head.predict(features).double() - q_star).pow(2).mean().sqrt())
+    return {
+        "train_states": train_states,
+        "test_states": test_states,
+        "features": features.shape[-1],
+        "train_q_rmse": rmse,
+        "train_optimal_action_rate": optimal_action_rate(encoder, head, x_train, torch.as_tensor(train["optimal_action_mask"])),
+        "test_optimal_action_rate": optimal_action_rate(encoder, head, x_test, torch.as_tensor(test["optimal_action_mask"])),
+        "fit_seconds": fit_seconds,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", required=True, help="a recipe YAML (recipes/configs/*.yaml)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config field")
+    parser.add_argument("--states", type=int, nargs="+", default=[5000, 20000], help="training-set sizes")
+    parser.add_argument("--test-states", type=int, default=2000)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="results/probes")
+    args = parser.parse_args()
+
+    cfg = load_config(args.config, overrides=args.set)
+    torch.set_num_threads(cfg.threads or torch.get_num_threads())
+    torch.manual_seed(args.seed)
+    rows = []
+    for n in args.states:
+        row = probe(cfg, n, args.test_states, args.seed)
+        rows.append(row)
+        print(f"{Path(args.config).stem} {args.set or ''} states={n}: Q* RMSE {row['train_q_rmse']:.3f}, "
+              f"optimal action {row['train_optimal_action_rate']:.3f} (train) "
+              f"{row['test_optimal_action_rate']:.3f} (held out), {row['features']} features, "
+              f"fit {row['fit_seconds']:.1f} s", flush=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{Path(args.config).stem}{'_' + '_'.join(args.set) if args.set else ''}.json"
+    path = path.with_name(path.name.replace("=", "-").replace("/", "-"))
+    path.write_text(json.dumps({"config": cfg.to_dict(), "overrides": args.set, "machine": machine_info(),
+                                "rows": rows}, indent=2))
+    print(f"results: {path}")
+
+
+if __name__ == "__main__":
+    main()
