@@ -119,8 +119,7 @@ class RidgeFactor:
         done[self.eig_index] = False
         if done.any():
             solution[done] = _cholesky_apply(self.chol[done], rhs[done])
-        if self.eig_index.numel():
-            solution[self.eig_index] = self._eig_apply(rhs[self.eig_index])
+        solution[self.eig_index] = self._eig_apply(rhs[self.eig_index])
         return solution
 
 
