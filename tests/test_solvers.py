@@ -1,0 +1,55 @@
+"""RidgeFactor: every solver path against torch.linalg, including the Cholesky → eigh fallback."""
+
+from __future__ import annotations
+
+import logging
+
+import pytest
+import torch
+
+from torchrl_elm.solvers import RidgeFactor, solve_normal_equations
+
+f64 = torch.float64
+
+
+def spd_stack(k=3, n=8, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    a = torch.randn(k, n, n, generator=g, dtype=f64)
+    return a @ a.mT / n, torch.randn(k, n, 2, generator=g, dtype=f64)
+
+
+@pytest.mark.parametrize("solver", ["cholesky", "eigh"])
+def test_ridge_solution_matches_a_dense_solve(solver):
+    gram, rhs = spd_stack()
+    penalty = torch.full((8,), 0.1, dtype=f64)
+    expected = torch.linalg.solve(gram + torch.diag(penalty), rhs)
+    torch.testing.assert_close(RidgeFactor(gram, penalty, solver=solver).solve(rhs), expected)
+
+
+def test_prior_pulls_toward_itself_and_factor_serves_many_right_hand_sides():
+    gram, rhs = spd_stack()
+    penalty = torch.full((8,), 0.5, dtype=f64)
+    prior = torch.randn(3, 8, 2, dtype=f64)
+    factor = RidgeFactor(gram, penalty)
+    expected = torch.linalg.solve(gram + torch.diag(penalty), rhs + penalty[:, None] * prior)
+    torch.testing.assert_close(factor.solve(rhs, prior=prior), expected)
+    torch.testing.assert_close(factor.solve(2 * rhs), 2 * factor.solve(rhs))
+
+
+def test_pinv_ignores_the_penalty():
+    gram, rhs = spd_stack()
+    out = solve_normal_equations(gram, rhs, torch.full((8,), 10.0, dtype=f64), solver="pinv")
+    torch.testing.assert_close(out, torch.linalg.pinv(gram) @ rhs)
+
+
+def test_a_system_cholesky_cannot_factor_falls_back_to_eigh_alone(caplog):
+    gram, rhs = spd_stack()
+    gram[1] = -torch.eye(8, dtype=f64)  # indefinite even after 3 ridge increases (1e-3 → 1)
+    penalty = torch.full((8,), 1e-4, dtype=f64)
+    with caplog.at_level(logging.WARNING, logger="torchrl_elm.solvers"):
+        out = RidgeFactor(gram, penalty).solve(rhs)
+    assert "solving 1 system(s) by eigh" in caplog.text
+    good = [0, 2]
+    torch.testing.assert_close(out[good], torch.linalg.solve(gram[good] + torch.diag(penalty), rhs[good]))
+    # eigh keeps only eigenvalues above the cut-off: none of -I + 1e-4 I, so the solution is 0
+    torch.testing.assert_close(out[1], torch.zeros(8, 2, dtype=f64))
