@@ -4,7 +4,7 @@ image_size: 32
 model: helm
 model_kwargs:
   hidden_sizes: [512]
-  num_features: 1024
+  num_features: 2048
   scale_s: 10.0
 ridge: 0.001
 frames_per_batch: 1000
