@@ -265,3 +265,14 @@ def test_docstring_examples_run():
     """The ``Examples:`` blocks of :mod:`torchrl_elm.loggers` are runnable."""
     result = doctest.testmod(loggers, optionflags=doctest.ELLIPSIS)
     assert result.attempted >= 1 and result.failed == 0
+
+
+def test_a_rerun_into_the_same_folder_replaces_its_csv_logs(tmp_path):
+    cfg = load_config(env=ENV, model="elm", out=str(tmp_path / "run"), overrides=TINY)
+    train(cfg)
+    summary = train(cfg)
+    scalars = Path(summary["out"]) / "logs" / "run" / "scalars"
+    with (scalars / "eval" / "return_mean.csv").open() as f:
+        steps = [int(step) for step, _ in csv.reader(f)]
+    assert steps == sorted(EVAL_STEPS)  # one run's evaluations, not two runs' appended
+

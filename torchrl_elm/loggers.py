@@ -10,6 +10,10 @@ Where each backend writes, for a run folder ``<out>``:
   server builds them at ``wandb sync <out>/wandb/offline-run-*`` (or ``wandb sync --yes`` run in
   ``<out>``, which uploads every unsynced run of ``<out>/wandb``).
 * ``none``: nothing.
+
+A run folder holds one run: like ``summary.json`` and ``checkpoint.pt``, the CSV / TensorBoard
+logs of an earlier run into the same folder are replaced (TorchRL's CSV logger would append to
+them, mixing both runs' curves). W&B runs are separate folders and are kept.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import importlib.util
 import io
 import logging
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -73,6 +78,10 @@ def make_logger(cfg: TrainConfig, out_dir: Path) -> Logger | None:
         }
         # the logger's directory is W&B's ``dir``: the run lands in ``out_dir/wandb/``
         return get_logger("wandb", logger_name=str(out_dir), experiment_name=name, wandb_kwargs=wandb_kwargs)
+    previous = out_dir / "logs" / name
+    if previous.is_dir():
+        log.warning("replacing the logs of an earlier run in %s", previous)
+        shutil.rmtree(previous)
     logger = get_logger(cfg.logger, logger_name=str(out_dir / "logs"), experiment_name=name)
     logger.log_hparams(_flat(cfg.to_dict()))
     return logger
