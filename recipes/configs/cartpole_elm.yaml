@@ -1,6 +1,6 @@
 env: CartPole-v1
 model: elm
-model_kwargs: {num_features: 512, input_scale: 2.0}
+model_kwargs: {num_features: 1024, input_scale: 2.0}
 ridge: 0.001
 gamma: 0.99
 bellman_iterations: 30
