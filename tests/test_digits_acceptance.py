@@ -9,32 +9,21 @@ tests measure the same models. Timings are not asserted here (they live in the b
 
 from __future__ import annotations
 
-import importlib.util
 import io
 import json
 import statistics
-import sys
-from pathlib import Path
 
 import pytest
 import torch
 
+from tests.scripts import load_recipe_script
 from torchrl_elm.modules import LstsqHead
 
-BENCH_PATH = Path(__file__).resolve().parents[1] / "recipes" / "bench_digits.py"
 SEEDS = range(5)
 THRESHOLD = 0.98
 
 
-def _load_bench():
-    spec = importlib.util.spec_from_file_location("bench_digits", BENCH_PATH)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses resolve annotations through sys.modules
-    spec.loader.exec_module(module)
-    return module
-
-
-bench = _load_bench()
+bench = load_recipe_script("bench_digits")
 CONFIGS = {cfg.name: cfg for cfg in bench.elm_configs()}
 
 

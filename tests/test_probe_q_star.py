@@ -2,23 +2,16 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
+from tests.scripts import load_recipe_script
 from torchrl_elm.config import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _probe_module():
-    spec = importlib.util.spec_from_file_location("probe_q_star", ROOT / "recipes" / "probe_q_star.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_probe_scores_a_fixed_maze_near_perfect_and_random_targets_far_lower():
-    probe = _probe_module().probe
+    probe = load_recipe_script("probe_q_star").probe
     maze = load_config(ROOT / "recipes" / "configs" / "maze_elm.yaml", overrides=["model_kwargs.num_features=256"])
     row = probe(maze, train_states=600, test_states=200, seed=0)
     assert row["features"] == 256 and row["train_states"] == 600

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import gymnasium
 import pytest
 
+from tests.scripts import load_recipe_script
 from torchrl_elm.config import MODELS, load_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -17,13 +17,6 @@ CONFIGS = sorted((ROOT / "recipes" / "configs").glob("*.yaml"))
 TINY = ["frames=120", "frames_per_batch=40", "init_random_frames=40", "encoder_fit_frames=40",
         "eval_interval=80", "eval_episodes=2", "bellman_iterations=2", "progress=false", "logger=none",
         "stop_on_solve=false"]
-
-
-def _runner():
-    spec = importlib.util.spec_from_file_location("run_recipes", ROOT / "recipes" / "run_recipes.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def test_there_is_a_recipe_per_thesis_experiment():
@@ -63,7 +56,7 @@ def test_tiny_run_writes_summary(tmp_path, name, model_kwargs):
 
 
 def test_table_counts_solved_seeds_and_medians():
-    rr = _runner()
+    rr = load_recipe_script("run_recipes")
     runs = [
         {"seed": 0, "threshold": 0.9, "solve_frames": 2000, "solve_seconds": 10.0, "eval_return_mean": 1.0,
          "eval_success_rate": 1.0, "wall_seconds": 12.0},
@@ -93,7 +86,7 @@ def test_table_counts_solved_seeds_and_medians():
 
 
 def test_mean_ci():
-    rr = _runner()
+    rr = load_recipe_script("run_recipes")
     m, h = rr.mean_ci([1.0, 1.0, 1.0])
     assert m == 1.0 and h == 0.0
     m, h = rr.mean_ci([0.0, 2.0])
@@ -101,7 +94,7 @@ def test_mean_ci():
 
 
 def test_resume_collects_existing_runs(tmp_path):
-    rr = _runner()
+    rr = load_recipe_script("run_recipes")
     run_dir = tmp_path / "maze_helm" / "s3"
     run_dir.mkdir(parents=True)
     (run_dir / "summary.json").write_text(json.dumps({"seed": 3, "solve_frames": 5000, "solve_seconds": 9.0}))
