@@ -246,8 +246,9 @@ def test_bad_accumulate_and_solve_input():
         grouped.accumulate(torch.ones(2, 3), torch.ones(2), action=torch.tensor([0.0, 1.0]))
 
 
-def test_targets_only_reuses_the_gram_and_matches_a_fresh_fit():
-    phi, y1, y2 = torch.randn(80, 6), torch.randn(80), torch.randn(80)
+@pytest.mark.parametrize("dtype, tol", [(f64, 1e-12), (torch.float32, 1e-5)])
+def test_targets_only_reuses_the_gram_and_matches_a_fresh_fit(dtype, tol):
+    phi, y1, y2 = torch.randn(80, 6, dtype=dtype), torch.randn(80, dtype=dtype), torch.randn(80, dtype=dtype)
     action = torch.randint(0, 3, (80,))
     head = LstsqHead(in_features=6, out_features=3, per_output=True)
     head.accumulate(phi, y1, action=action).solve_()
@@ -255,9 +256,75 @@ def test_targets_only_reuses_the_gram_and_matches_a_fresh_fit():
     head.reset_targets_().accumulate(phi, y2, action=action, targets_only=True).solve_()
     assert head._factor is factor  # same Gram: the factorisation was reused
     fresh = LstsqHead(in_features=6, out_features=3, per_output=True).accumulate(phi, y2, action=action).solve_()
-    torch.testing.assert_close(head.beta, fresh.beta, rtol=1e-12, atol=1e-14)
+    # float32 features: Φᵀt is formed in float32, the Gram in float64.
+    assert rel_err(head.beta, fresh.beta) < tol
     head.accumulate(phi[:5], y2[:5], action=action[:5]).solve_()
     assert head._factor is not factor  # the Gram changed: refactored
+
+
+def test_gram_only_rows_then_targets_equal_a_full_accumulate():
+    phi, y, w = torch.randn(60, 5, dtype=f64), torch.randn(60, dtype=f64), torch.rand(60, dtype=f64)
+    action = torch.randint(0, 3, (60,))
+    head = LstsqHead(in_features=5, out_features=3, per_output=True)
+    head.add_rows_(phi[:25], action[:25], w[:25]).add_rows_(phi[25:], action[25:], w[25:])
+    head.accumulate(phi, y, action=action, weight=w, targets_only=True).solve_()
+    full = LstsqHead(in_features=5, out_features=3, per_output=True).accumulate(phi, y, action=action, weight=w)
+    for name in ("gram", "rhs", "sq_targets", "group_weight", "total_weight"):
+        torch.testing.assert_close(getattr(head, name), getattr(full, name), rtol=1e-12, atol=1e-12)
+    assert rel_err(head.beta, full.solve_().beta) < 1e-10
+
+
+def test_remove_rows_refactors_and_gives_the_fit_of_the_remaining_rows():
+    phi, y = torch.randn(90, 6, dtype=f64), torch.randn(90, dtype=f64)
+    action = torch.randint(0, 2, (90,))
+    head = LstsqHead(in_features=6, out_features=2, per_output=True).accumulate(phi, y, action=action).solve_()
+    factor, before = head._factor, head.beta.clone()
+    head.remove_rows_(phi[:40], action[:40]).reset_targets_()
+    head.accumulate(phi[40:], y[40:], action=action[40:], targets_only=True).solve_()
+    assert head._factor is not factor and not torch.allclose(head.beta, before)
+    fresh = LstsqHead(in_features=6, out_features=2, per_output=True).accumulate(phi[40:], y[40:], action=action[40:])
+    assert rel_err(head.beta, fresh.solve_().beta) < 1e-10
+
+
+def test_bad_add_and_remove_rows_input():
+    head = LstsqHead(in_features=3, out_features=2, per_output=True)
+    head.add_rows_(torch.ones(4, 3), torch.tensor([0, 0, 1, 1]))
+    with pytest.raises(ValueError, match=r"shape \(\.\.\., 3\)"):
+        head.add_rows_(torch.ones(4, 2))
+    with pytest.raises(ValueError, match=r"action indices must lie in \[0, 2\)"):
+        head.remove_rows_(torch.ones(2, 3), torch.tensor([0, 2]))
+    with pytest.raises(ValueError, match=r"weight must be a tensor of shape \(2,\)"):
+        head.remove_rows_(torch.ones(2, 3), torch.tensor([0, 1]), torch.ones(3))
+    with pytest.raises(ValueError, match="features contain NaN"):
+        head.remove_rows_(torch.full((1, 3), float("nan")), torch.tensor([0]))
+    with pytest.raises(ValueError, match="group 1's weight negative"):
+        head.remove_rows_(torch.ones(3, 3), torch.tensor([1, 1, 1]))
+    assert head.group_weight.tolist() == [2.0, 2.0]  # the refused removal left nothing behind
+    with pytest.raises(ValueError, match="per_output=True"):
+        LstsqHead(in_features=3, out_features=2).add_rows_(torch.ones(1, 3), torch.tensor([0]))
+
+
+def test_state_dict_holds_the_statistics_and_loads_the_flat_layout():
+    head = LstsqHead(in_features=3, out_features=2).accumulate(torch.randn(10, 3), torch.randn(10, 2)).solve_()
+    state = head.state_dict()
+    assert {"beta", "selected_ridge", "stats.gram", "stats.rhs", "stats.total_weight"} <= set(state)
+    flat = {k.removeprefix("stats."): v for k, v in state.items()}  # the layout before NormalEquations
+    restored = LstsqHead(in_features=3, out_features=2)
+    restored.load_state_dict(flat)
+    assert torch.equal(restored.gram, head.gram) and torch.equal(restored.solve_().beta, head.beta)
+
+
+@pytest.mark.parametrize("dtype", [torch.float32, f64])
+@pytest.mark.parametrize("bias", [True, False])
+def test_predict_equals_the_matrix_product(dtype, bias):
+    head = LstsqHead(in_features=5, out_features=4, bias=bias)
+    head.beta.copy_(torch.randn_like(head.beta))
+    phi = torch.randn(7, 5, dtype=dtype)
+    weight = head.beta.to(dtype)
+    expected = phi @ weight[:5] + (weight[5] if bias else 0)
+    out = head.predict(phi)
+    assert out.dtype == dtype
+    torch.testing.assert_close(out, expected)
 
 
 def test_predict_with_an_explicit_beta():

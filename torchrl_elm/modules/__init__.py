@@ -1,4 +1,4 @@
-"""ELM building blocks: frozen feature modules and the closed-form LstsqHead."""
+"""ELM building blocks: frozen feature modules, the closed-form LstsqHead and its NormalEquations."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from torchrl_elm.modules.conv_trunk import ConvTrunk, pretrain_conv_trunk
 from torchrl_elm.modules.helm import HELMEncoder
 from torchrl_elm.modules.lrf import LRFEncoder
 from torchrl_elm.modules.lstsq_head import LstsqHead
+from torchrl_elm.modules.normal_equations import NormalEquations
 from torchrl_elm.modules.random_features import RandomFeatures
 from torchrl_elm.modules.standardize import Standardized
 
@@ -18,6 +19,7 @@ __all__ = [
     "HELMEncoder",
     "LRFEncoder",
     "LstsqHead",
+    "NormalEquations",
     "RandomFeatures",
     "Standardized",
     "pretrain_conv_trunk",

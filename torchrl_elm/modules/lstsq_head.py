@@ -8,12 +8,14 @@ from typing import Literal
 
 import torch
 import torch.distributed as dist
+import torch.nn.functional as F
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from tensordict.utils import NestedKey
 from torch import Tensor
 
 from torchrl_elm import ridge_selection as rs
+from torchrl_elm.modules.normal_equations import NormalEquations
 from torchrl_elm.solvers import SOLVERS, RidgeFactor, SolverName
 
 
@@ -23,18 +25,18 @@ def _check_positive(name: str, value: float) -> float:
     return float(value)
 
 
-def _check_finite(name: str, x: Tensor) -> None:
-    # One reduction instead of an elementwise mask: any NaN/inf (or overflow) makes the sum non-finite.
-    if not torch.isfinite(x.sum()):
-        raise ValueError(f"{name} contain NaN or inf ({int((~torch.isfinite(x)).sum())} entries)")
+def _stats_view(name: str, doc: str) -> property:
+    """A read-only property returning the buffer ``name`` of ``self.stats``."""
+    return property(lambda self: getattr(self.stats, name), doc=doc)
 
 
 class LstsqHead(TensorDictModuleBase):
     """Linear map ``features → outputs`` whose β is solved by regularised least squares.
 
-    The head owns β and the streaming sufficient statistics of the normal equations, kept in
-    ``stats_dtype`` (float64 by default): ``gram = Σ w φφᵀ``, ``rhs = Σ w φ t``, the target
-    energy ``Σ w t²`` and the sample weights. Memory is O(K·L²) whatever the number of samples.
+    The head owns β and, in :attr:`stats` (a :class:`NormalEquations`, in ``stats_dtype``,
+    float64 by default), the streaming sufficient statistics of the normal equations:
+    ``gram = Σ w φφᵀ``, ``rhs = Σ w φ t``, the target energy ``Σ w t²`` and the sample weights,
+    also readable as ``head.gram`` etc. Memory is O(K·L²) whatever the number of samples.
     :meth:`solve_` minimises, for each output group k,
 
         (1/n) Σ_i w_i (φ_iᵀβ_k − t_ik)² + λ Σ_j d_j (β_jk − β⁰_jk)²
@@ -46,6 +48,8 @@ class LstsqHead(TensorDictModuleBase):
     With ``per_output=True`` every output column has its own statistics (K = out_features): the
     Q-learning layout, where a transition only informs the action that was taken
     (``accumulate(phi, y, action=a)``). Otherwise all outputs share one Gram matrix (K = 1).
+    :meth:`add_rows_` and :meth:`remove_rows_` move rows in and out of the Gram alone, so that
+    it can follow a replay buffer's contents while fitted-Q re-accumulates only the targets.
 
     Args:
         in_features: feature dimension L.
@@ -114,24 +118,20 @@ class LstsqHead(TensorDictModuleBase):
         self.prior = bool(prior)
         width = in_features + int(self.bias)
         groups, cols = (out_features, 1) if self.per_output else (1, out_features)
+        self.stats = NormalEquations(
+            in_features=in_features, groups=groups, outputs=cols, bias=self.bias, dtype=stats_dtype
+        )
         self.register_buffer("beta", torch.zeros(width, out_features, dtype=stats_dtype))
-        self.register_buffer("gram", torch.zeros(groups, width, width, dtype=stats_dtype))
-        self.register_buffer("rhs", torch.zeros(groups, width, cols, dtype=stats_dtype))
-        self.register_buffer("sq_targets", torch.zeros(groups, dtype=stats_dtype))
-        self.register_buffer("group_weight", torch.zeros(groups, dtype=stats_dtype))
-        self.register_buffer("total_weight", torch.zeros((), dtype=stats_dtype))
         self.register_buffer("selected_ridge", torch.full((), float("nan"), dtype=stats_dtype))
         # Factor of the last solve, reused while the Gram is unchanged (fitted-Q iterations).
-        self._gram_version = 0
         self._factor: tuple[tuple, RidgeFactor] | None = None
 
-    def _gram_changed(self) -> None:
-        self._gram_version += 1
-        self._factor = None
-
-    def _load_from_state_dict(self, *args, **kwargs) -> None:
-        super()._load_from_state_dict(*args, **kwargs)
-        self._gram_changed()
+    def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs) -> None:
+        # State dicts from before the statistics moved into ``stats`` hold them at the top level.
+        for name in NormalEquations.BUFFERS:
+            if prefix + name in state_dict:
+                state_dict[f"{prefix}stats.{name}"] = state_dict.pop(prefix + name)
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     @staticmethod
     def _check_ridge(ridge: float | str) -> float | str:
@@ -143,15 +143,23 @@ class LstsqHead(TensorDictModuleBase):
 
     @property
     def stats_dtype(self) -> torch.dtype:
-        return self.gram.dtype
+        return self.stats.dtype
+
+    gram = _stats_view("gram", "``(K, L', L')`` ``Σ w φφᵀ`` of :attr:`stats`.")
+    rhs = _stats_view("rhs", "``(K, L', c)`` ``Σ w φ t`` of :attr:`stats`.")
+    sq_targets = _stats_view("sq_targets", "``(K,)`` ``Σ w t²`` of :attr:`stats`.")
+    group_weight = _stats_view("group_weight", "``(K,)`` ``Σ w`` per group of :attr:`stats`.")
+    total_weight = _stats_view("total_weight", "``Σ w`` over all rows of :attr:`stats`.")
 
     # ------------------------------------------------------------------ prediction
     def predict(self, features: Tensor, beta: Tensor | None = None) -> Tensor:
         """``(*batch, L) → (*batch, m)`` in the features' dtype, with ``beta`` (default: own β)."""
         self._check_features(features)
         weight = (self.beta if beta is None else beta).to(features.dtype)
-        out = features @ weight[: self.in_features]
-        return out + weight[self.in_features] if self.bias else out
+        # linear() with an (m, L) contiguous weight: several times faster than φ @ β for few outputs.
+        return F.linear(
+            features, weight[: self.in_features].T.contiguous(), weight[self.in_features] if self.bias else None
+        )
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         tensordict.set(self.out_keys[0], self.predict(tensordict.get(self.in_keys[0])))
@@ -164,15 +172,7 @@ class LstsqHead(TensorDictModuleBase):
         if not features.is_floating_point():
             raise TypeError(f"features must be floating point, got dtype {features.dtype}")
         if features.ndim < 1 or features.shape[-1] != self.in_features:
-            raise ValueError(
-                f"features must have shape (..., {self.in_features}), got {tuple(features.shape)}"
-            )
-
-    def _augment(self, features: Tensor) -> Tensor:
-        phi = features.reshape(-1, self.in_features).to(self.stats_dtype)
-        if self.bias:
-            phi = torch.cat([phi, phi.new_ones(phi.shape[0], 1)], dim=1)
-        return phi
+            raise ValueError(f"features must have shape (..., {self.in_features}), got {tuple(features.shape)}")
 
     def action_index(self, action: Tensor, batch_shape: torch.Size) -> Tensor:
         """Validates ``action`` (indices or one-hot) for ``batch_shape`` rows; returns flat indices."""
@@ -196,6 +196,26 @@ class LstsqHead(TensorDictModuleBase):
             raise ValueError(f"action indices must lie in [0, {m}), got range [{int(action.min())}, {int(action.max())}]")
         return action.reshape(-1)
 
+    def _rows(
+        self, features: Tensor, action: Tensor | None, weight: Tensor | None
+    ) -> tuple[Tensor, Tensor | None, Tensor | None]:
+        """Validates a chunk's features, action and weight; returns them flat, for :attr:`stats`."""
+        self._check_features(features)
+        batch_shape = features.shape[:-1]
+        index = None
+        if action is not None:
+            if not self.per_output:
+                raise ValueError("action= needs a head built with per_output=True")
+            index = self.action_index(action, batch_shape)
+        if weight is not None:
+            if not isinstance(weight, Tensor) or weight.shape != batch_shape:
+                raise ValueError(
+                    f"weight must be a tensor of shape {tuple(batch_shape)}, got "
+                    f"{tuple(weight.shape) if isinstance(weight, Tensor) else type(weight).__name__}"
+                )
+            weight = weight.reshape(-1)
+        return features.reshape(-1, self.in_features), index, weight
+
     def accumulate(
         self,
         features: Tensor,
@@ -208,8 +228,10 @@ class LstsqHead(TensorDictModuleBase):
         """Adds a chunk of ``(features, targets)`` to the sufficient statistics.
 
         With ``targets_only=True`` only the target statistics (``rhs``, ``Σ w t²``) are added:
-        the Gram of these rows must already be in (see :meth:`reset_targets_`). Fitted-Q
-        iterations over fixed data use this to keep the Gram and its factor.
+        the Gram of these rows must already be in (see :meth:`reset_targets_`,
+        :meth:`add_rows_`). Fitted-Q iterations over fixed data use this to keep the Gram and
+        its factor; ``Φᵀt`` is then formed in the features' dtype (float32 features are not
+        copied to float64), 8192 rows at a time (:meth:`NormalEquations.add_targets_`).
 
         Args:
             features: ``(*batch, L)`` floating point.
@@ -219,86 +241,72 @@ class LstsqHead(TensorDictModuleBase):
                 heads only): each row then informs only its own output's statistics.
             weight: optional ``(*batch,)`` non-negative sample weights.
         """
-        self._check_features(features)
+        phi, index, weight = self._rows(features, action, weight)
         batch_shape = features.shape[:-1]
         if not isinstance(targets, Tensor):
             raise TypeError(f"targets must be a torch.Tensor, got {type(targets).__name__}")
         if not targets.is_floating_point():
             raise TypeError(f"targets must be floating point, got dtype {targets.dtype}")
         if action is not None:
-            if not self.per_output:
-                raise ValueError("action= needs a head built with per_output=True")
-            index = self.action_index(action, batch_shape)
             if targets.shape == (*batch_shape, 1):
                 targets = targets[..., 0]
-            expected = tuple(batch_shape)
+            expected, columns = tuple(batch_shape), 1
         else:
             if targets.shape == batch_shape and self.out_features == 1:
                 targets = targets[..., None]
-            expected = (*batch_shape, self.out_features)
+            expected, columns = (*batch_shape, self.out_features), self.out_features
         if tuple(targets.shape) != expected:
             raise ValueError(f"targets must have shape {expected}, got {tuple(targets.shape)}")
-        _check_finite("features", features)
-        _check_finite("targets", targets)
-        phi = features.reshape(-1, self.in_features).to(self.stats_dtype)
-        t = targets.reshape(phi.shape[0], -1).to(self.stats_dtype)
-        if weight is not None:
-            if not isinstance(weight, Tensor) or weight.shape != batch_shape:
-                raise ValueError(
-                    f"weight must be a tensor of shape {tuple(batch_shape)}, got "
-                    f"{tuple(weight.shape) if isinstance(weight, Tensor) else type(weight).__name__}"
-                )
-            _check_finite("weights", weight)
-            if (weight < 0).any():
-                raise ValueError("weights must be non-negative")
-            root = weight.reshape(-1, 1).to(self.stats_dtype).sqrt()
-            phi, t = phi * root, t * root
+        t = targets.reshape(phi.shape[0], columns)
+        if targets_only:
+            self.stats.add_targets_(phi, t, index=index, weight=weight)
         else:
-            root = phi.new_ones(phi.shape[0], 1)
-        if not targets_only:
-            self.total_weight += (root * root).sum()
-            self._gram_changed()
-        if action is None:
-            if self.per_output:  # every row informs every output, each with its own target column
-                for k in range(self.out_features):
-                    self._add_rows(k, phi, t[:, k : k + 1], root, targets_only)
-            else:
-                self._add_rows(0, phi, t, root, targets_only)
-            return self
-        for k in torch.unique(index).tolist():
-            rows = (index == k).nonzero().squeeze(-1)
-            self._add_rows(k, phi[rows], t[rows], root[rows], targets_only)
+            self.stats.add_rows_(phi, t, index=index, weight=weight)
         return self
 
-    def _add_rows(self, k: int, phi: Tensor, t: Tensor, root: Tensor, targets_only: bool) -> None:
-        """Adds weighted rows to group ``k``; the bias column (``root`` = √w) is never materialised."""
-        gram, rhs = self.gram[k], self.rhs[k]
-        n = self.in_features
-        self.sq_targets[k] += (t * t).sum()
-        rhs[:n].addmm_(phi.T, t)
-        if self.bias:
-            rhs[n:] += (root * t).sum(0, keepdim=True)
-        if targets_only:
-            return
-        self.group_weight[k] += (root * root).sum()
-        gram[:n, :n].addmm_(phi.T, phi)
-        if self.bias:
-            cross = phi.T @ root
-            gram[:n, n:] += cross
-            gram[n:, :n] += cross.T
-            gram[n, n] += (root * root).sum()
+    def add_rows_(self, features: Tensor, action: Tensor | None = None, weight: Tensor | None = None) -> LstsqHead:
+        """Adds rows to the Gram and the weights only, no targets (float64 products).
+
+        For a Gram that follows a replay buffer: rows enter here and leave by :meth:`remove_rows_`;
+        each solve adds their targets by ``accumulate(..., targets_only=True)`` after
+        :meth:`reset_targets_`. Arguments and validation are those of :meth:`accumulate`.
+
+        Examples:
+            >>> head = LstsqHead(in_features=2, out_features=2, per_output=True)
+            >>> old, new = torch.randn(50, 2), torch.randn(50, 2)
+            >>> head.add_rows_(old, torch.zeros(50, dtype=torch.long)).add_rows_(new, torch.ones(50, dtype=torch.long))
+            LstsqHead(...)
+            >>> head.remove_rows_(old, torch.zeros(50, dtype=torch.long)).group_weight
+            tensor([ 0., 50.], dtype=torch.float64)
+        """
+        phi, index, weight = self._rows(features, action, weight)
+        self.stats.add_rows_(phi, index=index, weight=weight)
+        return self
+
+    def remove_rows_(self, features: Tensor, action: Tensor | None = None, weight: Tensor | None = None) -> LstsqHead:
+        """Subtracts rows added by :meth:`add_rows_` or :meth:`accumulate` from the Gram and the weights.
+
+        The same rows, actions and weights undo the addition up to rounding; the next :meth:`solve_`
+        refactors. A removal that would leave a group's weight negative is a ``ValueError``.
+
+        Examples:
+            >>> head = LstsqHead(in_features=1, out_features=1, bias=False)
+            >>> rows = torch.tensor([[1.0], [3.0]])
+            >>> head.add_rows_(rows).remove_rows_(rows[:1]).gram
+            tensor([[[9.]]], dtype=torch.float64)
+        """
+        phi, index, weight = self._rows(features, action, weight)
+        self.stats.remove_rows_(phi, index=index, weight=weight)
+        return self
 
     def reset_stats(self) -> LstsqHead:
         """Forgets all accumulated data (β is kept)."""
-        for buf in (self.gram, self.rhs, self.sq_targets, self.group_weight, self.total_weight):
-            buf.zero_()
-        self._gram_changed()
+        self.stats.reset_()
         return self
 
     def reset_targets_(self) -> LstsqHead:
         """Forgets the target statistics only, keeping the Gram (and its cached factor)."""
-        self.rhs.zero_()
-        self.sq_targets.zero_()
+        self.stats.reset_targets_()
         return self
 
     def decay_stats_(self, factor: float) -> LstsqHead:
@@ -307,24 +315,17 @@ class LstsqHead(TensorDictModuleBase):
         The ridge is applied to the normalised Gram at solve time, so it stays constant under
         decay (no covariance wind-up, ELM_SPEC §2).
         """
-        if not 0 < factor <= 1:
-            raise ValueError(f"decay factor must be in (0, 1], got {factor!r}")
-        for buf in (self.gram, self.rhs, self.sq_targets, self.group_weight, self.total_weight):
-            buf.mul_(factor)
-        self._gram_changed()
+        self.stats.decay_(factor)
         return self
 
     def all_reduce_stats_(self, group: dist.ProcessGroup | None = None) -> LstsqHead:
         """Sums the statistics over ``torch.distributed`` ranks; a no-op when not initialised."""
-        if dist.is_available() and dist.is_initialized():
-            for buf in (self.gram, self.rhs, self.sq_targets, self.group_weight, self.total_weight):
-                dist.all_reduce(buf, op=dist.ReduceOp.SUM, group=group)
-            self._gram_changed()
+        self.stats.all_reduce_(group)
         return self
 
     # ------------------------------------------------------------------ solving
     def _penalty_shape(self) -> Tensor:
-        d = torch.ones(self.gram.shape[-1], dtype=self.stats_dtype, device=self.gram.device)
+        d = self.gram.new_ones(self.stats.width)
         if self.bias:
             d[-1] = self.bias_ridge_ratio
         return d
@@ -354,7 +355,7 @@ class LstsqHead(TensorDictModuleBase):
         if ridge == "gcv":
             ridge = self.select_ridge_(prior=use_prior)
         n = self.total_weight
-        key = (self._gram_version, float(ridge), solver, self.rcond, self.gram.device, self.gram.dtype)
+        key = (self.stats.gram_version, float(ridge), solver, self.rcond, self.gram.device, self.gram.dtype)
         if self._factor is None or self._factor[0] != key:
             factor = RidgeFactor(self.gram / n, ridge * self._penalty_shape(), solver=solver, rcond=self.rcond)
             self._factor = (key, factor)
@@ -401,25 +402,11 @@ class LstsqHead(TensorDictModuleBase):
         return chosen
 
     def _group_rows(
-        self,
-        features: Tensor,
-        targets: Tensor,
-        action: Tensor | None = None,
-        weight: Tensor | None = None,
+        self, features: Tensor, targets: Tensor, action: Tensor | None = None, weight: Tensor | None = None
     ) -> list[tuple[Tensor, Tensor]]:
-        """Splits weighted, augmented rows by output group, mirroring :meth:`accumulate`."""
-        self._check_features(features)
-        phi = self._augment(features)
-        t = targets.reshape(phi.shape[0], -1).to(self.stats_dtype)
-        if weight is not None:
-            root = weight.reshape(-1, 1).to(self.stats_dtype).sqrt()
-            phi, t = phi * root, t * root
-        if not self.per_output:
-            return [(phi, t)]
-        if action is None:
-            return [(phi, t[:, k : k + 1]) for k in range(self.out_features)]
-        index = self.action_index(action, features.shape[:-1])
-        return [(phi[index == k], t[index == k]) for k in range(self.out_features)]
+        """Weighted, augmented rows per output group, mirroring :meth:`accumulate`."""
+        phi, index, weight = self._rows(features, action, weight)
+        return self.stats.group_rows(phi, targets.reshape(phi.shape[0], -1), index=index, weight=weight)
 
     def extra_repr(self) -> str:
         return (

@@ -1,0 +1,387 @@
+"""NormalEquations: streaming sufficient statistics of grouped, weighted least squares."""
+
+from __future__ import annotations
+
+import torch
+import torch.distributed as dist
+from torch import Tensor, nn
+
+CHUNK_ROWS = 8192
+"""Rows per product: bounds the temporary copies whatever the number of rows."""
+
+_REMOVAL_RTOL = 1e-9
+
+
+def _check_finite(name: str, x: Tensor) -> None:
+    # One reduction instead of an elementwise mask: any NaN/inf (or overflow) makes the sum non-finite.
+    if not torch.isfinite(x.sum()):
+        raise ValueError(f"{name} contain NaN or inf ({int((~torch.isfinite(x)).sum())} entries)")
+
+
+class NormalEquations(nn.Module):
+    """Per-group sums ``Σ w φφᵀ``, ``Σ w φtᵀ``, ``Σ w ‖t‖²`` and ``Σ w`` over weighted rows.
+
+    A row is a feature vector φ ∈ ℝᴸ, followed by a constant 1 when ``bias`` (width
+    L' = L + 1; callers never build that column), with targets t ∈ ℝᶜ and a weight w ≥ 0
+    (default 1). It informs one group (``index``) or, with ``index=None``, every group; its
+    targets then hold every group's c columns side by side, ``(N, K·c)``. The buffers, in
+    ``dtype`` and in the ``state_dict``:
+
+    * ``gram`` ``(K, L', L')``, ``rhs`` ``(K, L', c)``, ``sq_targets`` ``(K,)``,
+      ``group_weight`` ``(K,)``;
+    * ``total_weight`` ``()``: Σ w with each row counted once, whatever groups it informs.
+
+    The Gram follows the rows through :meth:`add_rows_` and :meth:`remove_rows_`, which form
+    their products in ``dtype`` (float64 by default), so removing rows undoes adding them up
+    to rounding: a replay buffer keeps the Gram in step with its contents.
+    :meth:`add_targets_` adds the target statistics alone (fitted-Q re-targets fixed rows): it
+    forms ``Φᵀ(w t)`` in the features' dtype (at least float32, so float32 features are never
+    copied to float64), ``CHUNK_ROWS`` rows at a time, and sums the chunks into the buffers.
+    :attr:`gram_version` changes whenever ``gram`` does, so a factorisation can be cached on it.
+
+    Args:
+        in_features: feature dimension L.
+        groups: number of groups K (one per action for Q-learning).
+        outputs: target columns per group c.
+        bias: append the constant-1 feature.
+        dtype: floating dtype of the statistics.
+
+    Examples:
+        >>> stats = NormalEquations(in_features=2, groups=2)
+        >>> phi = torch.tensor([[1.0, 0.0], [0.0, 2.0], [3.0, 1.0]])
+        >>> stats.add_rows_(phi, torch.ones(3, 1), index=torch.tensor([0, 1, 1]))
+        NormalEquations(in_features=2, groups=2, outputs=1, bias=True)
+        >>> stats.gram[1]
+        tensor([[9., 3., 3.],
+                [3., 5., 3.],
+                [3., 3., 2.]], dtype=torch.float64)
+        >>> stats.remove_rows_(phi[2:], index=torch.tensor([1])).gram[1]
+        tensor([[0., 0., 0.],
+                [0., 4., 2.],
+                [0., 2., 1.]], dtype=torch.float64)
+        >>> stats.group_weight, stats.total_weight
+        (tensor([1., 1.], dtype=torch.float64), tensor(2., dtype=torch.float64))
+    """
+
+    BUFFERS: tuple[str, ...] = ("gram", "rhs", "sq_targets", "group_weight", "total_weight")
+
+    def __init__(
+        self,
+        *,
+        in_features: int,
+        groups: int = 1,
+        outputs: int = 1,
+        bias: bool = True,
+        dtype: torch.dtype = torch.float64,
+    ) -> None:
+        super().__init__()
+        for name, value in (("in_features", in_features), ("groups", groups), ("outputs", outputs)):
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive int, got {value!r}")
+        if not isinstance(dtype, torch.dtype) or not dtype.is_floating_point:
+            raise TypeError(f"dtype must be a floating torch.dtype, got {dtype!r}")
+        self.in_features = in_features
+        self.groups = groups
+        self.outputs = outputs
+        self.bias = bool(bias)
+        width = in_features + int(self.bias)
+        self.register_buffer("gram", torch.zeros(groups, width, width, dtype=dtype))
+        self.register_buffer("rhs", torch.zeros(groups, width, outputs, dtype=dtype))
+        self.register_buffer("sq_targets", torch.zeros(groups, dtype=dtype))
+        self.register_buffer("group_weight", torch.zeros(groups, dtype=dtype))
+        self.register_buffer("total_weight", torch.zeros((), dtype=dtype))
+        self._gram_version = 0
+
+    @property
+    def gram_version(self) -> int:
+        """A counter that changes with every change of ``gram`` (loading a state_dict included)."""
+        return self._gram_version
+
+    @property
+    def width(self) -> int:
+        """L', the feature dimension with the bias column."""
+        return self.gram.shape[-1]
+
+    @property
+    def dtype(self) -> torch.dtype:
+        """The statistics' dtype."""
+        return self.gram.dtype
+
+    def _gram_changed(self) -> None:
+        self._gram_version += 1
+
+    def _load_from_state_dict(self, *args, **kwargs) -> None:
+        super()._load_from_state_dict(*args, **kwargs)
+        self._gram_changed()
+
+    # ------------------------------------------------------------------ validation
+    def _check_rows(
+        self, features: Tensor, targets: Tensor | None, index: Tensor | None, weight: Tensor | None
+    ) -> tuple[Tensor | None, Tensor | None]:
+        """Validates a chunk of rows; returns the index as int64 and the weights in ``dtype``."""
+        if not isinstance(features, Tensor) or not features.is_floating_point():
+            raise TypeError(f"features must be a floating point tensor, got {_describe(features)}")
+        if features.ndim != 2 or features.shape[1] != self.in_features:
+            raise ValueError(f"features must have shape (N, {self.in_features}), got {tuple(features.shape)}")
+        n = features.shape[0]
+        if index is not None:
+            if not isinstance(index, Tensor) or index.is_floating_point() or index.dtype == torch.bool:
+                raise TypeError(f"index must be an integer tensor, got {_describe(index)}")
+            if index.shape != (n,):
+                raise ValueError(f"index must have shape ({n},), got {tuple(index.shape)}")
+            if n and (index.min() < 0 or index.max() >= self.groups):
+                raise ValueError(
+                    f"index must lie in [0, {self.groups}), got range [{int(index.min())}, {int(index.max())}]"
+                )
+        if targets is not None:
+            if not isinstance(targets, Tensor) or not targets.is_floating_point():
+                raise TypeError(f"targets must be a floating point tensor, got {_describe(targets)}")
+            expected = (n, self.outputs * (1 if index is not None else self.groups))
+            if tuple(targets.shape) != expected:
+                raise ValueError(f"targets must have shape {expected}, got {tuple(targets.shape)}")
+        _check_finite("features", features)
+        if targets is not None:
+            _check_finite("targets", targets)
+        if index is not None:
+            index = index.long()
+        if weight is None:
+            return index, None
+        if not isinstance(weight, Tensor) or weight.shape != (n,):
+            raise ValueError(f"weight must be a tensor of shape ({n},), got {_describe(weight)}")
+        _check_finite("weights", weight)
+        if (weight < 0).any():
+            raise ValueError(f"weights must be non-negative, got minimum {float(weight.min())!r}")
+        return index, weight.to(self.dtype)
+
+    # ------------------------------------------------------------------ adding and removing rows
+    def add_rows_(
+        self,
+        features: Tensor,
+        targets: Tensor | None = None,
+        *,
+        index: Tensor | None = None,
+        weight: Tensor | None = None,
+    ) -> NormalEquations:
+        """Adds rows to the Gram, the group weights and the total weight, and their targets if given.
+
+        Args:
+            features: ``(N, L)`` floating point.
+            targets: optional ``(N, c)`` with ``index``, ``(N, K·c)`` without.
+            index: optional ``(N,)`` integer group of each row; None: every row informs every group.
+            weight: optional ``(N,)`` non-negative weights.
+
+        Examples:
+            >>> stats = NormalEquations(in_features=1, outputs=2, bias=False)
+            >>> stats.add_rows_(torch.tensor([[2.0]]), torch.tensor([[1.0, 3.0]]), weight=torch.tensor([0.25]))
+            NormalEquations(in_features=1, groups=1, outputs=2, bias=False)
+            >>> stats.gram, stats.rhs, stats.sq_targets
+            (tensor([[[1.]]], dtype=torch.float64), tensor([[[0.5000, 1.5000]]], dtype=torch.float64), tensor([2.5000], dtype=torch.float64))
+        """
+        index, weight = self._check_rows(features, targets, index, weight)
+        self._update_gram(features, targets, index, weight, sign=1.0)
+        return self
+
+    def remove_rows_(
+        self, features: Tensor, *, index: Tensor | None = None, weight: Tensor | None = None
+    ) -> NormalEquations:
+        """Subtracts rows added by :meth:`add_rows_` from the Gram and the weights (not the targets).
+
+        The same rows, index and weights undo the addition exactly up to rounding. A removal
+        that would leave a group with a negative weight (beyond a relative 1e-9) is refused.
+
+        Examples:
+            >>> stats = NormalEquations(in_features=1, bias=False)
+            >>> rows = torch.tensor([[1.0], [2.0]])
+            >>> stats.add_rows_(rows).remove_rows_(rows[:1]).gram
+            tensor([[[4.]]], dtype=torch.float64)
+            >>> stats.remove_rows_(rows)
+            Traceback (most recent call last):
+            ...
+            ValueError: removing these rows would make group 0's weight negative: it holds 1, the rows weigh 2
+        """
+        index, weight = self._check_rows(features, None, index, weight)
+        self._update_gram(features, None, index, weight, sign=-1.0)
+        return self
+
+    def _update_gram(
+        self, features: Tensor, targets: Tensor | None, index: Tensor | None, weight: Tensor | None, *, sign: float
+    ) -> None:
+        n = features.shape[0]
+        total = self.total_weight.new_tensor(float(n)) if weight is None else weight.sum()
+        if index is None:
+            delta = total.expand(self.groups)
+            parts = [(slice(None), None)]
+        else:
+            delta = torch.bincount(index, weights=weight, minlength=self.groups).to(self.dtype)
+            parts = [(slice(k, k + 1), (index == k).nonzero().squeeze(1)) for k in index.unique().tolist()]
+        if sign < 0:
+            short = (delta > 0) & (self.group_weight - delta < -_REMOVAL_RTOL * delta)
+            if short.any():
+                k = int(short.nonzero()[0])
+                raise ValueError(
+                    f"removing these rows would make group {k}'s weight negative: it holds "
+                    f"{float(self.group_weight[k]):.6g}, the rows weigh {float(delta[k]):.6g}"
+                )
+        if targets is not None:
+            t, tw = self._weighted(targets, weight)
+            self.sq_targets += self._per_group(tw * t, index).sum(-1)
+        for groups, rows in parts:
+            for start in range(0, n if rows is None else rows.numel(), CHUNK_ROWS):
+                sel = slice(start, start + CHUNK_ROWS) if rows is None else rows[start : start + CHUNK_ROWS]
+                root = None if weight is None else weight[sel].sqrt()[:, None]
+                phi = self._augmented(features[sel], root)
+                self.gram[groups] += sign * (phi.T @ phi)
+                if targets is not None:
+                    t_root = t[sel] if root is None else t[sel] * root
+                    self.rhs[groups] += (t_root.T @ phi).reshape(-1, self.outputs, self.width).transpose(1, 2)
+        self.group_weight.add_(delta, alpha=sign)
+        self.total_weight.add_(total, alpha=sign)
+        self._gram_changed()
+
+    def _augmented(self, features: Tensor, root: Tensor | None) -> Tensor:
+        """``[φ, 1]·√w`` in ``dtype``, written once into a fresh buffer."""
+        phi = self.gram.new_empty(features.shape[0], self.width)
+        phi[:, : self.in_features] = features
+        if self.bias:
+            phi[:, self.in_features] = 1.0
+        return phi if root is None else phi.mul_(root)
+
+    def add_targets_(
+        self,
+        features: Tensor,
+        targets: Tensor,
+        *,
+        index: Tensor | None = None,
+        weight: Tensor | None = None,
+    ) -> NormalEquations:
+        """Adds the target statistics ``rhs`` and ``Σ w ‖t‖²`` of rows whose Gram is already in.
+
+        ``Φᵀ(w t)`` is formed in the features' dtype (float32 features stay float32; at least
+        float32), ``CHUNK_ROWS`` rows at a time, each chunk summed into ``rhs`` in ``dtype``.
+        The arguments are those of :meth:`add_rows_`; the Gram, the weights and
+        :attr:`gram_version` are left alone.
+
+        Examples:
+            >>> stats = NormalEquations(in_features=1, groups=2)
+            >>> rows, index = torch.tensor([[1.0], [2.0]]), torch.tensor([0, 1])
+            >>> stats.add_rows_(rows, index=index).add_targets_(rows, torch.ones(2, 1), index=index).rhs[..., 0]
+            tensor([[1., 1.],
+                    [2., 1.]], dtype=torch.float64)
+        """
+        index, weight = self._check_rows(features, targets, index, weight)
+        t, tw = self._weighted(targets, weight)
+        self.sq_targets += self._per_group(tw * t, index).sum(-1)
+        if self.bias:
+            self.rhs[:, self.in_features] += self._per_group(tw, index)
+        if index is not None:  # each row's targets in its own group's columns, zeros elsewhere
+            n = tw.shape[0]
+            spread = tw.new_zeros(n, self.groups, self.outputs)
+            spread[torch.arange(n, device=index.device), index] = tw
+            tw = spread.reshape(n, -1)
+        compute = torch.promote_types(features.dtype, torch.float32)
+        feature_rows = self.rhs[:, : self.in_features]
+        for start in range(0, features.shape[0], CHUNK_ROWS):
+            sel = slice(start, start + CHUNK_ROWS)
+            # (K·c, N) @ (N, L): for few columns this orientation is many times faster than Φᵀ @ Y.
+            product = tw[sel].to(compute).T @ features[sel].to(compute)
+            feature_rows += product.to(self.dtype).reshape(self.groups, self.outputs, -1).transpose(1, 2)
+        return self
+
+    def _weighted(self, targets: Tensor, weight: Tensor | None) -> tuple[Tensor, Tensor]:
+        """``(t, w·t)`` in ``dtype``."""
+        t = targets.to(self.dtype)
+        return t, (t if weight is None else t * weight[:, None])
+
+    def _per_group(self, values: Tensor, index: Tensor | None) -> Tensor:
+        """Sums rows per group: ``(N, K·c)`` without ``index``, ``(N, c)`` with it → ``(K, c)``."""
+        if index is None:
+            return values.sum(0).reshape(self.groups, -1)
+        return values.new_zeros(self.groups, values.shape[1]).index_add_(0, index, values)
+
+    def group_rows(
+        self,
+        features: Tensor,
+        targets: Tensor,
+        *,
+        index: Tensor | None = None,
+        weight: Tensor | None = None,
+    ) -> list[tuple[Tensor, Tensor]]:
+        """Each group's rows as :meth:`add_rows_` would add them: ``(√w [φ, 1], √w t)`` in ``dtype``.
+
+        For statistics that need the rows themselves (exact leave-one-out). The arguments are
+        those of :meth:`add_rows_`.
+
+        Examples:
+            >>> stats = NormalEquations(in_features=1, groups=2)
+            >>> stats.group_rows(torch.tensor([[2.0], [3.0]]), torch.ones(2, 1), index=torch.tensor([1, 1]))[1][0]
+            tensor([[2., 1.],
+                    [3., 1.]], dtype=torch.float64)
+        """
+        index, weight = self._check_rows(features, targets, index, weight)
+        root = None if weight is None else weight.sqrt()
+        phi = self._augmented(features, None if root is None else root[:, None])
+        t = self._weighted(targets, root)[1]
+        if index is None:
+            return [(phi, t[:, k * self.outputs : (k + 1) * self.outputs]) for k in range(self.groups)]
+        return [(phi[index == k], t[index == k]) for k in range(self.groups)]
+
+    # ------------------------------------------------------------------ whole-statistics updates
+    def reset_(self) -> NormalEquations:
+        """Zeroes every statistic.
+
+        Examples:
+            >>> NormalEquations(in_features=1).add_rows_(torch.ones(3, 1)).reset_().total_weight
+            tensor(0., dtype=torch.float64)
+        """
+        for name in self.BUFFERS:
+            getattr(self, name).zero_()
+        self._gram_changed()
+        return self
+
+    def reset_targets_(self) -> NormalEquations:
+        """Zeroes ``rhs`` and ``sq_targets``, keeping the Gram (and :attr:`gram_version`).
+
+        Examples:
+            >>> stats = NormalEquations(in_features=1, bias=False).add_rows_(torch.ones(2, 1), torch.ones(2, 1))
+            >>> stats.reset_targets_().rhs.sum(), stats.gram.sum()
+            (tensor(0., dtype=torch.float64), tensor(2., dtype=torch.float64))
+        """
+        self.rhs.zero_()
+        self.sq_targets.zero_()
+        return self
+
+    def decay_(self, factor: float) -> NormalEquations:
+        """Multiplies every statistic by ``factor`` ∈ (0, 1] (exponential forgetting).
+
+        Examples:
+            >>> NormalEquations(in_features=1).add_rows_(torch.ones(4, 1)).decay_(0.5).total_weight
+            tensor(2., dtype=torch.float64)
+        """
+        if not 0 < factor <= 1:
+            raise ValueError(f"decay factor must be in (0, 1], got {factor!r}")
+        for name in self.BUFFERS:
+            getattr(self, name).mul_(factor)
+        self._gram_changed()
+        return self
+
+    def all_reduce_(self, group: dist.ProcessGroup | None = None) -> NormalEquations:
+        """Sums every statistic over ``torch.distributed`` ranks; a no-op when not initialised.
+
+        Examples:
+            >>> NormalEquations(in_features=1).add_rows_(torch.ones(4, 1)).all_reduce_().total_weight
+            tensor(4., dtype=torch.float64)
+        """
+        if dist.is_available() and dist.is_initialized():
+            for name in self.BUFFERS:
+                dist.all_reduce(getattr(self, name), op=dist.ReduceOp.SUM, group=group)
+            self._gram_changed()
+        return self
+
+    def extra_repr(self) -> str:
+        return f"in_features={self.in_features}, groups={self.groups}, outputs={self.outputs}, bias={self.bias}"
+
+
+def _describe(x: object) -> str:
+    if isinstance(x, Tensor):
+        return f"shape {tuple(x.shape)} and dtype {x.dtype}"
+    return type(x).__name__
