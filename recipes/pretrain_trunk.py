@@ -7,8 +7,8 @@ is trained on a labelled image set that is unrelated to the RL tasks' optimal ac
 solution does not leak): sklearn's 8×8 digits (1,797 images, 10 classes), upscaled bilinearly to
 the recipes' ``image_size`` (32), replicated to 3 channels (RGB observations) and given random
 colour tints, inverted polarity and ±3 pixel shifts so that the filters see colour edges and
-translations. The architecture is the pipeline's CH-ELM default (``MODEL_DEFAULTS["chelm"]
-["trunk_kwargs"]``: conv 16@5×5/2, ReLU, conv 32@3×3/2, ReLU). Writes the trunk with
+translations. The architecture is the pipeline's CH-ELM default (``torchrl_elm.models.
+CHELM_TRUNK_DEFAULTS``: conv 16@5×5/2, ReLU, conv 32@3×3/2, ReLU). Writes the trunk with
 ``ConvTrunk.save`` and ``<file>.json`` with the wall time, which ``run_recipes.py`` adds to every
 CH-ELM run's time to threshold (BENCHMARKS.md: pre-training counts).
 """
@@ -67,12 +67,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
+    from torchrl_elm.models import CHELM_TRUNK_DEFAULTS
     from torchrl_elm.modules.conv_trunk import pretrain_conv_trunk
-    from torchrl_elm.pipeline import MODEL_DEFAULTS
 
     tic = time.perf_counter()
     xtr, ytr, xte, yte = digits_images(args.image_size, seed=args.seed)
-    trunk_kwargs = dict(MODEL_DEFAULTS["chelm"]["trunk_kwargs"])
+    trunk_kwargs = dict(CHELM_TRUNK_DEFAULTS)
     trunk = pretrain_conv_trunk(xtr, ytr, trunk_kwargs=trunk_kwargs, epochs=args.epochs, seed=args.seed)
     seconds = time.perf_counter() - tic
     # Held-out check of the trunk: a ridge read-out of its flattened features (closed form).

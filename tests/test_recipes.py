@@ -9,7 +9,8 @@ import gymnasium
 import pytest
 
 from tests.scripts import load_recipe_script
-from torchrl_elm.config import MODELS, load_config
+from torchrl_elm.config import load_config
+from torchrl_elm.models import MODELS
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted((ROOT / "recipes" / "configs").glob("*.yaml"))

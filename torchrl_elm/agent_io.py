@@ -8,7 +8,7 @@ from typing import Any
 from torchrl_elm.checkpoint import load_checkpoint
 from torchrl_elm.config import TrainConfig
 from torchrl_elm.evaluation import evaluate, final_eval_seeds
-from torchrl_elm.pipeline import Agent, make_agent, make_env
+from torchrl_elm.pipeline import Agent, make_agent, make_env, make_eval_env
 from torchrl_elm.video import write_video
 
 
@@ -34,7 +34,7 @@ def evaluate_checkpoint(path: str | Path, *, episodes: int | None = None, video:
     cfg, agent = load_agent(path)
     n = episodes or cfg.eval_episodes
     seeds = final_eval_seeds(cfg.seed, n)
-    env = make_env(cfg, seed=seeds[0])
+    env = make_eval_env(cfg, seeds)
     result = evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key, record_first=video is not None)
     env.close()
     out: dict[str, Any] = {"checkpoint": str(path), "env": cfg.env, "model": cfg.model, "episodes": n,

@@ -12,8 +12,8 @@ from typing import Any, Literal, get_args, get_origin, get_type_hints
 import torch
 import yaml
 
-ModelName = Literal["elm", "helm", "lrf", "chelm"]
-MODELS: tuple[str, ...] = get_args(ModelName)
+from torchrl_elm.models import MODELS
+
 LoggerName = Literal["csv", "tensorboard", "wandb", "none"]
 
 
@@ -42,8 +42,9 @@ class TrainConfig:
     discretize: int | None = None
     """Bins per dimension for continuous action spaces (TorchRL's ActionDiscretizer)."""
 
-    model: ModelName = "helm"
-    """Feature extractor: ``elm`` (random features), ``helm``, ``lrf`` or ``chelm``."""
+    model: str = "helm"
+    """Feature extractor, a name in :data:`torchrl_elm.models.MODELS`: ``elm`` (random features),
+    ``helm``, ``lrf`` or ``chelm``."""
     model_kwargs: dict[str, Any] = field(default_factory=dict)
     """Constructor arguments of the encoder (override the per-model defaults)."""
     standardize: bool = True
@@ -71,7 +72,11 @@ class TrainConfig:
     frames: int = 20_000
     """Total environment frames of training."""
     frames_per_batch: int = 500
-    """Frames collected between two solves."""
+    """Frames collected between two solves (a multiple of ``num_envs``)."""
+    num_envs: int = 1
+    """Envs stepped together (one Gymnasium vector env): the policy and the encoder run once per
+    batch of ``num_envs`` observations, and evaluations play all their episodes at once. ε still
+    decays per frame, so frame counts stay comparable across ``num_envs``."""
     init_random_frames: int = 1000
     """Frames of the uniform random policy before the first solve."""
     buffer_size: int = 100_000
@@ -170,7 +175,11 @@ def validate(cfg: TrainConfig) -> None:
     """Checks types and ranges of every field; raises ConfigError naming the first bad one."""
     for name, hint in _fields().items():
         setattr(cfg, name, _check_type(name, getattr(cfg, name), hint))
-    positive = ("image_size", "frame_stack", "frames", "frames_per_batch", "buffer_size",
+    if cfg.model not in MODELS:
+        close = difflib.get_close_matches(cfg.model, list(MODELS), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ConfigError(f"model must be one of {list(MODELS)}, got {cfg.model!r}{hint}")
+    positive = ("image_size", "frame_stack", "frames", "frames_per_batch", "num_envs", "buffer_size",
                 "eps_frames", "eval_interval", "eval_episodes", "bellman_iterations", "stop_streak")
     for name in positive:
         if getattr(cfg, name) < 1:
@@ -193,6 +202,11 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"threads must be >= 1, got {cfg.threads!r}")
     if cfg.device == "cuda" and not torch.cuda.is_available():
         raise ConfigError("device 'cuda' requested but torch.cuda.is_available() is False")
+    if cfg.frames_per_batch % cfg.num_envs:
+        raise ConfigError(
+            f"frames_per_batch={cfg.frames_per_batch} must be a multiple of num_envs={cfg.num_envs} "
+            "(every env steps the same number of times per batch)"
+        )
     if cfg.solve_sample_size is not None and cfg.solve_sample_size < 1:
         raise ConfigError(f"solve_sample_size must be >= 1, got {cfg.solve_sample_size!r}")
 

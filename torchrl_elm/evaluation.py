@@ -83,29 +83,52 @@ def evaluate(
 ) -> EvalResult:
     """Runs one deterministic episode per seed and collects returns and success.
 
+    A single env plays the episodes one after the other, re-seeded for each. A batched env of
+    ``len(seeds)`` envs (:func:`torchrl_elm.pipeline.make_env` with ``num_envs``) plays them all
+    at once: seeded with ``seeds[0]``, its env ``i`` plays the episode of seed ``seeds[0] + i``
+    (the seeds must be consecutive), and each env's first episode is the one counted.
+
     Args:
         policy: the greedy actor (exploration modules are switched off by
             ``ExplorationType.DETERMINISTIC``).
-        env: a TorchRL env; it is re-seeded for every episode.
+        env: a TorchRL env, unbatched or with batch size ``(len(seeds),)``.
         seeds: one seed per episode.
         obs_key: the image key to record when ``record_first`` is set.
         record_first: keep the observations of the first episode as video frames.
         max_steps: safety cap on episode length (the env's own time limit normally ends it).
     """
-    returns, lengths, successes = [], [], []
-    frames: list[np.ndarray] = []
     with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-        for i, seed in enumerate(seeds):
-            env.set_seed(seed)
-            td = env.rollout(max_steps, policy, break_when_any_done=True, auto_cast_to_device=True)
-            returns.append(float(td["next", "reward"].sum()))
-            lengths.append(int(td.shape[-1]))
-            success = td.get(("next", "is_success"), None)
-            if success is not None:
-                successes.append(bool(success[-1]))
-            if record_first and i == 0 and obs_key is not None:
-                frames = [_frame(img) for img in td[obs_key]] + [_frame(td["next", obs_key][-1])]
-    result = EvalResult(returns, lengths, successes if len(successes) == len(seeds) else None, frames)
+        if env.batch_size:
+            episodes = _batched_episodes(policy, env, seeds, max_steps)
+        else:
+            episodes = []
+            for seed in seeds:
+                env.set_seed(seed)
+                episodes.append(env.rollout(max_steps, policy, break_when_any_done=True, auto_cast_to_device=True))
+    returns = [float(td["next", "reward"].sum()) for td in episodes]
+    lengths = [int(td.shape[-1]) for td in episodes]
+    successes = None
+    if all(td.get(("next", "is_success"), None) is not None for td in episodes):
+        successes = [bool(td["next", "is_success"][-1]) for td in episodes]
+    frames: list[np.ndarray] = []
+    if record_first and obs_key is not None:
+        first = episodes[0]
+        frames = [_frame(img) for img in first[obs_key]] + [_frame(first["next", obs_key][-1])]
     if not all(math.isfinite(r) for r in returns):
         raise ValueError(f"evaluation produced non-finite returns: {returns}")
-    return result
+    return EvalResult(returns, lengths, successes, frames)
+
+
+def _batched_episodes(policy: TensorDictModuleBase, env: EnvBase, seeds: list[int], max_steps: int) -> list:
+    """Each env's first episode of one rollout of a batched env, as ``(T_i,)`` tensordicts."""
+    if tuple(env.batch_size) != (len(seeds),):
+        raise ValueError(f"a batched evaluation env needs batch size ({len(seeds)},), got {tuple(env.batch_size)}")
+    if seeds != list(range(seeds[0], seeds[0] + len(seeds))):
+        raise ValueError(f"a batched evaluation needs consecutive seeds, got {seeds}")
+    env.set_seed(seeds[0])
+    td = env.rollout(max_steps, policy, break_when_any_done=False, break_when_all_done=True,
+                     auto_cast_to_device=True)
+    done = td["next", "done"].reshape(len(seeds), -1)
+    ends = done.to(torch.uint8).argmax(-1)  # the first done of each env (its last step if none)
+    ends = torch.where(done.any(-1), ends, done.shape[-1] - 1)
+    return [td[i, : int(end) + 1] for i, end in enumerate(ends)]

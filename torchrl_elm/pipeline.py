@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from functools import partial
 
 import gymnasium
+import numpy as np
 import torch
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from tensordict.nn import TensorDictModule, TensorDictSequential
 from torchrl.data import Categorical, MultiOneHot, OneHot, Unbounded
 from torchrl.envs import (
@@ -16,7 +18,10 @@ from torchrl.envs import (
     EnvBase,
     GrayScale,
     GymEnv,
+    GymWrapper,
+    RenameTransform,
     RewardSum,
+    SerialEnv,
     StepCounter,
     ToTensorImage,
     TransformedEnv,
@@ -25,29 +30,10 @@ from torchrl.envs.libs.gym import default_info_dict_reader
 from torchrl.modules import EGreedyModule, QValueActor
 
 from torchrl_elm.config import ConfigError, TrainConfig
-from torchrl_elm.modules import (
-    CHELMEncoder,
-    ConvTrunk,
-    FeatureModule,
-    HELMEncoder,
-    LRFEncoder,
-    LstsqHead,
-    RandomFeatures,
-    Standardized,
-)
+from torchrl_elm.models import MODELS
+from torchrl_elm.modules import FeatureModule, LstsqHead, Standardized
 from torchrl_elm.objectives import LstsqQLoss
 from torchrl_elm.transforms import Resize
-
-MODEL_DEFAULTS: dict[str, dict[str, Any]] = {
-    "elm": {"num_features": 1024, "activation": "tanh"},
-    "helm": {"hidden_sizes": (256, 256), "num_features": 1024},
-    "lrf": {"num_maps": 8, "filter_size": 5, "pool_size": 3, "pool_stride": 4},
-    "chelm": {
-        "trunk_kwargs": {"channels": (16, 32), "kernel_sizes": (5, 3), "strides": (2, 2)},
-        "helm": {"hidden_sizes": (256,), "num_features": 1024},
-    },
-}
-"""Per-model encoder defaults; ``TrainConfig.model_kwargs`` overrides them key by key."""
 
 
 def _import_project_envs(env_id: str) -> None:
@@ -64,27 +50,59 @@ def env_reward_threshold(env_id: str) -> float | None:
         return None
 
 
-def _base_env(cfg: TrainConfig) -> GymEnv:
+def _base_env(cfg: TrainConfig, num_envs: int = 1) -> EnvBase:
+    """The Gymnasium env as a TorchRL env: one ``GymEnv``, or ``num_envs`` stepped together.
+
+    Several envs are one Gymnasium ``SyncVectorEnv`` (same-step auto-reset, so the terminal
+    observation of an episode is kept) behind one ``GymWrapper``: the transforms, the policy and
+    the encoder then see one ``(num_envs, ...)`` batch per step. An image observation keeps the
+    key a single ``GymEnv`` gives it (``pixels``). Envs observed through ``from_pixels`` are
+    batched with TorchRL's ``SerialEnv`` instead.
+    """
     _import_project_envs(cfg.env)
+    if num_envs > 1 and cfg.from_pixels:
+        return SerialEnv(num_envs, partial(_base_env, cfg))
+    probe = _probe(cfg)
     try:
-        env = GymEnv(cfg.env, from_pixels=cfg.from_pixels, pixels_only=False, **cfg.env_kwargs)
+        if num_envs > 1:
+            vector = SyncVectorEnv([partial(gymnasium.make, cfg.env, **cfg.env_kwargs)] * num_envs,
+                                   autoreset_mode=AutoresetMode.SAME_STEP)
+            env = GymWrapper(vector)
+        else:
+            env = GymEnv(cfg.env, from_pixels=cfg.from_pixels, pixels_only=False, **cfg.env_kwargs)
     except gymnasium.error.Error as err:
         raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {err}") from err
     except TypeError as err:
         raise ConfigError(f"bad env_kwargs {cfg.env_kwargs!r} for {cfg.env!r}: {err}") from err
-    if _reports_success(cfg):
-        spec = {"is_success": Unbounded((), dtype=torch.bool)}
+    if probe.reports_success:
+        spec = {"is_success": Unbounded(env.batch_size, dtype=torch.bool)}
         env.set_info_dict_reader(default_info_dict_reader(["is_success"], spec=spec))
+    if num_envs > 1 and probe.image_observation:
+        env.append_transform(RenameTransform(["observation"], ["pixels"]))  # GymWrapper made it a TransformedEnv
     return env
 
 
-def _reports_success(cfg: TrainConfig) -> bool:
-    """Whether the env's info dict carries ``is_success``, probed by one reset of a throwaway env."""
+@dataclass
+class _Probe:
+    reports_success: bool
+    image_observation: bool  # an RGB uint8 Box that TorchRL's GymEnv names ``pixels``
+
+
+def _probe(cfg: TrainConfig) -> _Probe:
+    """What one reset of a throwaway env tells: ``is_success`` in its info, an image observation."""
     _import_project_envs(cfg.env)
-    probe = gymnasium.make(cfg.env, **cfg.env_kwargs)
+    try:
+        probe = gymnasium.make(cfg.env, **cfg.env_kwargs)
+    except gymnasium.error.Error as err:
+        raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {err}") from err
+    except TypeError as err:
+        raise ConfigError(f"bad env_kwargs {cfg.env_kwargs!r} for {cfg.env!r}: {err}") from err
     try:
         _, info = probe.reset(seed=0)
-        return "is_success" in info
+        space = probe.observation_space
+        image = (isinstance(space, gymnasium.spaces.Box) and space.dtype == np.uint8 and space.shape[-1:] == (3,)
+                 and len(space.shape) == 3 and bool((space.low == 0).all()) and bool((space.high == 255).all()))
+        return _Probe("is_success" in info, image)
     finally:
         probe.close()
 
@@ -102,11 +120,16 @@ def observation_key(cfg: TrainConfig, env: EnvBase) -> str:
     raise ConfigError(f"cannot tell which observation to use among {keys}: pass --obs-key")
 
 
-def make_env(cfg: TrainConfig, *, seed: int) -> TransformedEnv:
-    """GymEnv + TorchRL transforms (images: ToTensorImage, GrayScale, Resize, CatFrames)."""
-    base = _base_env(cfg)
+def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1) -> TransformedEnv:
+    """GymEnv + TorchRL transforms (images: ToTensorImage, GrayScale, Resize, CatFrames).
+
+    With ``num_envs > 1`` the env is batched (see :func:`_base_env`); ``env.set_seed(seed)``
+    then seeds its envs with ``seed, seed + 1, …`` (Gymnasium's vector-env convention), so
+    episode ``i`` of a batched evaluation is the episode a single env seeded ``seed + i`` plays.
+    """
+    base = _base_env(cfg, num_envs)
     key = observation_key(cfg, base)
-    spec = base.observation_spec[key]
+    spec = base.observation_spec_unbatched[key]
     transforms = []
     is_image = spec.dtype == torch.uint8 and len(spec.shape) == 3 and spec.shape[-1] in (1, 3, 4)
     if is_image:
@@ -117,22 +140,33 @@ def make_env(cfg: TrainConfig, *, seed: int) -> TransformedEnv:
             transforms.append(Resize(cfg.image_size, cfg.image_size, in_keys=[key]))
     if cfg.frame_stack > 1:
         transforms.append(CatFrames(N=cfg.frame_stack, dim=-3 if is_image else -1, in_keys=[key]))
-    if not isinstance(base.action_spec, (OneHot, Categorical)):
+    action_spec = base.action_spec_unbatched
+    if not isinstance(action_spec, (OneHot, Categorical)):
         if cfg.discretize is None:
             raise ConfigError(
-                f"{cfg.env!r} has a continuous action space ({type(base.action_spec).__name__}); "
+                f"{cfg.env!r} has a continuous action space ({type(action_spec).__name__}); "
                 "set discretize=N bins per dimension"
             )
-        if base.action_spec.shape[-1:] != (1,):
+        if action_spec.shape != (1,):
             raise ConfigError(
                 f"discretize supports 1-dimensional continuous actions; {cfg.env!r} has action shape "
-                f"{tuple(base.action_spec.shape)}"
+                f"{tuple(action_spec.shape)}"
             )
         transforms.append(ActionDiscretizer(num_intervals=cfg.discretize, categorical=False))
     transforms += [StepCounter(), RewardSum()]
-    env = TransformedEnv(base, Compose(*transforms))
+    env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)  # no nested TransformedEnv
+    env.append_transform(Compose(*transforms))
     env.set_seed(seed)
     return env
+
+
+def make_eval_env(cfg: TrainConfig, seeds: list[int]) -> TransformedEnv:
+    """The env an evaluation on ``seeds`` runs in: one env per episode, all stepped together.
+
+    Envs observed through ``from_pixels`` renders play their episodes one after the other.
+    """
+    batched = not cfg.from_pixels and len(seeds) > 1
+    return make_env(cfg, seed=seeds[0], num_envs=len(seeds) if batched else 1)
 
 
 def make_encoder(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:
@@ -142,31 +176,19 @@ def make_encoder(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> Featu
 
 
 def _make_model(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:
-    kwargs = {**MODEL_DEFAULTS[cfg.model], **cfg.model_kwargs}
-    common = {"in_shape": in_shape, "seed": cfg.seed, "in_key": key, "out_key": "hidden"}
+    spec = MODELS[cfg.model]
+    if spec.image_only and len(in_shape) != 3:
+        raise ConfigError(f"model {cfg.model!r} needs image observations (C, H, W), got shape {in_shape}")
     try:
-        if cfg.model == "elm":
-            return RandomFeatures(**common, **kwargs)
-        if cfg.model == "helm":
-            return HELMEncoder(**common, **kwargs)
-        if len(in_shape) != 3:
-            raise ConfigError(f"model {cfg.model!r} needs image observations (C, H, W), got shape {in_shape}")
-        if cfg.model == "lrf":
-            return LRFEncoder(**common, **kwargs)
-        trunk = kwargs.pop("trunk", None)
-        trunk_kwargs = kwargs.pop("trunk_kwargs")
-        if trunk is None:  # no weights given: a seeded, frozen random conv trunk
-            torch.manual_seed(cfg.seed)
-            return CHELMEncoder(trunk=ConvTrunk(in_channels=in_shape[0], **trunk_kwargs), **common, **kwargs)
-        # A weights file: its own saved architecture, unless the user spelled one out.
-        return CHELMEncoder(trunk=trunk, trunk_kwargs=cfg.model_kwargs.get("trunk_kwargs"), **common, **kwargs)
+        return spec.build(in_shape=in_shape, seed=cfg.seed, in_key=key, out_key="hidden",
+                          **{**spec.defaults, **cfg.model_kwargs})
     except TypeError as err:
         raise ConfigError(f"bad model_kwargs for model {cfg.model!r}: {err}") from err
 
 
 def _discrete_action_spec(env: EnvBase) -> OneHot | Categorical:
     """The env's action spec as OneHot/Categorical (a 1-d discretized action is one one-hot)."""
-    spec = env.action_spec
+    spec = env.action_spec_unbatched
     if isinstance(spec, MultiOneHot) and len(spec.nvec) == 1:
         return OneHot(int(spec.nvec[0]), dtype=spec.dtype, device=spec.device)
     return spec
@@ -204,7 +226,7 @@ class Agent:
 def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent:
     """Encoder → LstsqHead in a QValueActor, ε-greedy exploration and the closed-form loss."""
     key = observation_key(cfg, env)
-    in_shape = tuple(env.observation_spec[key].shape)
+    in_shape = tuple(env.observation_spec_unbatched[key].shape)
     encoder = make_encoder(cfg, in_shape, key)
     action_spec = _discrete_action_spec(env)
     head = LstsqHead(

@@ -6,7 +6,6 @@ torchrl_elm module, built by :mod:`torchrl_elm.pipeline`.
 
 from __future__ import annotations
 
-import json
 import logging
 import time
 from dataclasses import dataclass, field
@@ -16,14 +15,16 @@ import torch
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
-from torchrl_elm.checkpoint import rng_state, save_checkpoint
-from torchrl_elm.config import ConfigError, TrainConfig, save_config
+from torchrl_elm.checkpoint import rng_state
+from torchrl_elm.config import ConfigError, TrainConfig
+from torchrl_elm.eval_schedule import EvalSchedule
 from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate, final_eval_seeds
-from torchrl_elm.loggers import close_logger, log_metrics, log_video, make_logger
-from torchrl_elm.pipeline import Agent, env_reward_threshold, make_agent, make_env
+from torchrl_elm.gram_replay import GramTrackedReplay
+from torchrl_elm.loggers import log_metrics, log_video
+from torchrl_elm.pipeline import Agent, env_reward_threshold, make_agent, make_env, make_eval_env
+from torchrl_elm.run_folder import RunFolder
 
 log = logging.getLogger(__name__)
-
 
 
 @dataclass
@@ -60,20 +61,57 @@ def _check_budget(cfg: TrainConfig, warmup: int) -> None:
         )
 
 
-def _solve_data(rb: TensorDictReplayBuffer, cfg: TrainConfig):
-    if cfg.solve_sample_size is None or cfg.solve_sample_size >= len(rb):
-        return rb[:]
-    return rb.sample(cfg.solve_sample_size)
-
-
-def _encoded(agent: Agent, batch):
-    """``batch`` with its features cached (``LstsqQLoss.cache_features_``) and pixels dropped."""
-    agent.loss.cache_features_(batch)
-    return batch.exclude(agent.obs_key, ("next", agent.obs_key))
+def warmup_frames(cfg: TrainConfig) -> int:
+    """Random frames before the first solve: enough for the encoder fit, a multiple of ``num_envs``."""
+    frames = max(cfg.init_random_frames, cfg.encoder_fit_frames, 1)
+    return -(-frames // cfg.num_envs) * cfg.num_envs
 
 
 def _evaluate(agent: Agent, env, seeds: list[int], record: bool = False) -> EvalResult:
     return evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key, record_first=record)
+
+
+class _Replay:
+    """The feature replay: Gram-tracked for fitted-Q over the whole buffer, plain otherwise."""
+
+    def __init__(self, cfg: TrainConfig, agent: Agent) -> None:
+        self.cfg, self.loss = cfg, agent.loss
+        self.tracked = cfg.loss_mode == "fitted_q" and cfg.solve_sample_size is None
+        if self.tracked:
+            self.store = GramTrackedReplay(agent.loss, capacity=cfg.buffer_size)
+        else:
+            self.store = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer_size))
+
+    def extend(self, batch) -> None:
+        self.store.extend(batch)
+
+    def solve(self):
+        if self.tracked:
+            return self.loss.solve_(self.store.contents(), gram_kept=True)
+        n = self.cfg.solve_sample_size
+        return self.loss.solve_(self.store[:] if n is None or n >= len(self.store) else self.store.sample(n))
+
+
+def _encoded(agent: Agent, batch):
+    """``batch`` (``(num_envs, T)`` or ``(T,)``) with features cached, pixels dropped, flattened."""
+    agent.loss.cache_features_(batch)
+    return batch.exclude(agent.obs_key, ("next", agent.obs_key)).reshape(-1)
+
+
+def _warm_up(cfg: TrainConfig, agent: Agent, env, replay: _Replay) -> int:
+    """Uniform random frames, then the unsupervised encoder fit (no gradients), stored as features.
+
+    The encoder is frozen from then on, so each transition is encoded once, as it is stored:
+    the replay holds features instead of pixels, and solves never re-run the encoder.
+    """
+    frames = warmup_frames(cfg)
+    collector = Collector(env, None, frames_per_batch=frames, total_frames=frames)  # None: random policy
+    batch = next(iter(collector))
+    collector.shutdown()
+    obs = batch[agent.obs_key]
+    agent.encoder.fit_(obs.reshape(-1, *obs.shape[batch.ndim:]))
+    replay.extend(_encoded(agent, batch))
+    return batch.numel()
 
 
 def train(cfg: TrainConfig) -> dict[str, Any]:
@@ -86,73 +124,55 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         >>> summary = train(load_config(env="CartPole-v1", model="elm", frames=600,  # doctest: +SKIP
         ...                             out="/tmp/run", progress=False))
     """
-    out = cfg.output_dir()
-    out.mkdir(parents=True, exist_ok=True)
-    save_config(cfg, out / "config.yaml")
+    _check_budget(cfg, warmup_frames(cfg))
     if cfg.threads is not None:
         torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
-    threshold = resolved_threshold(cfg)
-    env = make_env(cfg, seed=cfg.seed)
-    eval_env = make_env(cfg, seed=eval_seeds(cfg.seed, 1)[0])
+    env = make_env(cfg, seed=cfg.seed, num_envs=cfg.num_envs)
     agent = make_agent(cfg, env)
-    logger = make_logger(cfg, out)
-    rb = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer_size), batch_size=cfg.frames_per_batch)
-    warmup = max(cfg.init_random_frames, cfg.encoder_fit_frames, 1)
-    _check_budget(cfg, warmup)
+    periodic_seeds = eval_seeds(cfg.seed, cfg.eval_episodes)
+    eval_env = make_eval_env(cfg, periodic_seeds)
+    run = RunFolder(cfg)  # after everything that can reject the config
+    replay = _Replay(cfg, agent)
+    schedule = EvalSchedule(interval=cfg.eval_interval, total_frames=cfg.frames, threshold=resolved_threshold(cfg),
+                            stop_on_solve=cfg.stop_on_solve, stop_streak=cfg.stop_streak)
 
     clock = Stopwatch()
     clock.start()
-    # Uniform random warm-up frames, then the unsupervised encoder fit (H-ELM autoencoders,
-    # input standardisation; no gradients) before the collector first calls the policy.
-    # The encoder is frozen from then on, so each transition is encoded once, as it is stored:
-    # the buffer holds features instead of pixels, and solves never re-run the encoder.
-    warm_up = Collector(env, None, frames_per_batch=warmup, total_frames=warmup)  # None: random policy
-    first = next(iter(warm_up)).reshape(-1)
-    warm_up.shutdown()
-    frames = warmup
-    agent.encoder.fit_(first[agent.obs_key])
-    rb.extend(_encoded(agent, first))
-    metrics = agent.loss.solve_(_solve_data(rb, cfg))
-
-    solve_frames = solve_seconds = None
-    streak = 0  # consecutive evaluations at or above the threshold
-    next_eval = cfg.eval_interval
+    frames = _warm_up(cfg, agent, env, replay)
+    metrics = replay.solve()
     episode_returns: list[float] = []
     progress = _progress(cfg, frames)
     collector = Collector(env, agent.policy, frames_per_batch=cfg.frames_per_batch,
                           total_frames=cfg.frames - frames, auto_register_policy_transforms=True)
     for batch in collector:
-        flat = batch.reshape(-1)
-        rb.extend(_encoded(agent, flat))
+        flat = _encoded(agent, batch)
+        replay.extend(flat)
         frames += flat.numel()
         agent.exploration.step(flat.numel())
         done = flat["next", "done"].squeeze(-1)
         episode_returns += flat["next", "episode_reward"][done].squeeze(-1).tolist()
         tic = time.perf_counter()
-        metrics = agent.loss.solve_(_solve_data(rb, cfg))
+        metrics = replay.solve()
         train_metrics = {f"train/{k}": float(v) for k, v in metrics.items()}
         train_metrics["train/epsilon"] = float(agent.exploration.eps)
         train_metrics["time/update_seconds"] = time.perf_counter() - tic
         train_metrics["time/train_seconds"] = clock.seconds
         if episode_returns:
             train_metrics["train/episode_return"] = sum(episode_returns[-10:]) / len(episode_returns[-10:])
-        log_metrics(logger, train_metrics, frames)
+        log_metrics(run.logger, train_metrics, frames)
         progress.update(flat.numel())
         progress.set_postfix(ret=train_metrics.get("train/episode_return", float("nan")),
                              eps=train_metrics["train/epsilon"])
-        if frames >= next_eval or frames >= cfg.frames:
-            next_eval += cfg.eval_interval
+        if schedule.due(frames):
             clock.pause()
-            result = _evaluate(agent, eval_env, eval_seeds(cfg.seed, cfg.eval_episodes))
-            log_metrics(logger, {f"eval/{k}": v for k, v in result.as_metrics().items()}, frames)
-            solved = threshold is not None and result.return_mean >= threshold
-            streak = streak + 1 if solved else 0
-            if solved and solve_frames is None:
-                solve_frames, solve_seconds = frames, clock.seconds
+            result = _evaluate(agent, eval_env, periodic_seeds)
+            log_metrics(run.logger, {f"eval/{k}": v for k, v in result.as_metrics().items()}, frames)
+            stop = schedule.record(frames, seconds=clock.seconds, score=result.return_mean)
+            if schedule.solve_frames == frames:
                 log.info("solved at %d frames, %.1f s", frames, clock.seconds)
             clock.start()
-            if cfg.stop_on_solve and streak >= cfg.stop_streak:
+            if stop:
                 break
     collector.shutdown()
     progress.close()
@@ -160,37 +180,38 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
 
     # The periodic evaluations picked the stopping point, so the reported figures come from a
     # final evaluation on held-out seeds (``torchrl-elm eval`` replays the same seeds).
-    final = _evaluate(agent, eval_env, final_eval_seeds(cfg.seed, cfg.eval_episodes), record=True)
-    log_metrics(logger, {f"eval/final_{k}": v for k, v in final.as_metrics().items()}, frames)
-    log_video(logger, "eval/video", final.frames, frames)
+    final_seeds = final_eval_seeds(cfg.seed, cfg.eval_episodes)
+    final_env = make_eval_env(cfg, final_seeds)
+    final = _evaluate(agent, final_env, final_seeds, record=True)
+    log_metrics(run.logger, {f"eval/final_{k}": v for k, v in final.as_metrics().items()}, frames)
+    log_video(run.logger, "eval/video", final.frames, frames)
     summary = {
         "env": cfg.env,
         "model": cfg.model,
         "seed": cfg.seed,
         "frames": frames,
+        "num_envs": cfg.num_envs,
         "train_seconds": clock.seconds,
         "eval_episodes": cfg.eval_episodes,
         "eval_return_mean": final.return_mean,
         "eval_return_std": final.return_std,
         "eval_success_rate": final.success_rate,
-        "threshold": threshold,
-        "solve_frames": solve_frames,
-        "solve_seconds": solve_seconds,
-        "final_td_error_rmse": None if metrics is None else float(metrics["td_error_rmse"]),
-        "out": str(out),
+        "threshold": schedule.threshold,
+        "solve_frames": schedule.solve_frames,
+        "solve_seconds": schedule.solve_seconds,
+        "final_td_error_rmse": float(metrics["td_error_rmse"]),
+        "out": str(run.path),
     }
-    save_checkpoint(out, {
+    run.finish({
         "config": cfg.to_dict(),
         "loss": agent.loss.state_dict(),
         "exploration": agent.exploration.state_dict(),
         "frames": frames,
         "rng": rng_state(),
         "summary": summary,
-    })
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    close_logger(logger)
-    env.close()
-    eval_env.close()
+    }, summary)
+    for e in (env, eval_env, final_env):
+        e.close()
     return summary
 
 

@@ -8,6 +8,7 @@ from typing import Literal, NamedTuple
 
 import torch
 from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import TensorDictModuleBase, TensorDictSequential
 from tensordict.utils import NestedKey
 from torch import Tensor, nn
 from torchrl.modules import QValueActor
@@ -18,6 +19,9 @@ from torchrl.objectives.value import TD0Estimator
 from torchrl_elm.modules.lstsq_head import LstsqHead
 
 LstsqMode = Literal["fitted_q", "online"]
+
+SOLVE_CHUNK_ROWS = 1 << 16
+"""Rows per chunk of a solve over cached features (bounds the temporaries of the targets)."""
 
 
 class _Chunk(NamedTuple):
@@ -36,6 +40,16 @@ def _find_head(network: nn.Module) -> LstsqHead:
     if not heads[0].per_output:
         raise ValueError("LstsqQLoss needs an LstsqHead built with per_output=True (statistics per action)")
     return heads[0]
+
+
+def _feature_network(network: nn.Module, head: LstsqHead) -> TensorDictModuleBase:
+    """The modules in front of ``head`` (the encoder), or the whole network if they cannot be split."""
+    for module in network.modules():
+        if isinstance(module, TensorDictSequential) and head in list(module.module):
+            stages = list(module.module)[: list(module.module).index(head)]
+            if stages:
+                return TensorDictSequential(*stages)
+    return network
 
 
 class LstsqQLoss(LossModule):
@@ -196,21 +210,34 @@ class LstsqQLoss(LossModule):
     def features_key(self) -> NestedKey:
         return self.head.in_keys[0]
 
+    @property
+    def _feature_network(self) -> TensorDictModuleBase:
+        # Built on use rather than stored: a stored copy would register the encoder twice.
+        return _feature_network(self.value_network, self.head)
+
     # ------------------------------------------------------------------ targets
     def sync_target_(self) -> None:
         """Copies the online β into the target head."""
         self.target_beta.copy_(self.head.beta)
 
     def _features(self, tensordict: TensorDictBase) -> Tensor:
-        """Runs the value network on a shallow copy and returns the head's input features."""
-        out = self.value_network(tensordict.clone(False))
+        """The head's input features of ``tensordict``, from the modules in front of the head."""
+        out = self._feature_network(tensordict.clone(False))
         return out.get(self.features_key)
 
     def cache_features_(self, tensordict: TensorDictBase) -> TensorDictBase:
         """Writes the head's input features of ``td`` and ``td["next"]`` into ``td``, in place.
 
         Call it on each batch before it is stored, once the encoder is fitted (frozen); solves
-        then skip the encoder. Returns ``tensordict``.
+        then skip the encoder. Each observation is encoded at most once, by the modules in front
+        of the head (never the head or the argmax):
+
+        * features the policy already wrote while collecting (the key is present) are kept;
+        * ``s′`` of one step is ``s`` of the next step along the last batch dim (a collector's
+          time dim) whenever the two observations are equal, so only the observations that end
+          an episode or the batch are encoded for ``td["next"]``.
+
+        Returns ``tensordict``.
 
         Examples:
             >>> from tensordict.nn import TensorDictSequential
@@ -219,18 +246,43 @@ class LstsqQLoss(LossModule):
             >>> net = QValueActor(TensorDictSequential(
             ...     RandomFeatures(in_shape=4, num_features=8, seed=0),
             ...     LstsqHead(in_features=8, out_features=2, per_output=True)), spec=OneHot(2))
-            >>> td = TensorDict({"observation": torch.randn(3, 4),
-            ...                  "next": {"observation": torch.randn(3, 4)}}, batch_size=[3])
+            >>> obs = torch.randn(4, 4)  # one trajectory: s′ of step t is s of step t + 1
+            >>> td = TensorDict({"observation": obs[:3], "next": {"observation": obs[1:]}}, batch_size=[3])
             >>> LstsqQLoss(net).cache_features_(td)["next", "hidden"].shape
             torch.Size([3, 8])
         """
         key = self.features_key
+        if not tensordict.ndim:
+            row = self.cache_features_(tensordict.unsqueeze(0))
+            tensordict.set(key, row.get(key)[0])
+            tensordict.set(("next", key), row.get(("next", key))[0])
+            return tensordict
         with torch.no_grad():
-            features = torch.cat([self._features(c) for c in self._chunks(tensordict)])
-            next_features = torch.cat([self._features(c.get("next")) for c in self._chunks(tensordict)])
-        tensordict.set(key, features.reshape(*tensordict.shape, -1))
-        tensordict.set(("next", key), next_features.reshape(*tensordict.shape, -1))
+            features = tensordict.get(key, None)
+            if features is None:
+                features = self._encode(tensordict)
+            next_td = tensordict.get("next")
+            # s′ of step t is s of step t + 1 unless the episode (or the batch) ended at t.
+            follows = torch.zeros(tensordict.shape, dtype=torch.bool, device=features.device)
+            follows[..., :-1] = True
+            for obs in self._feature_network.in_keys:
+                same = tensordict[..., 1:].get(obs) == next_td[..., :-1].get(obs)
+                follows[..., :-1] &= same.flatten(tensordict.ndim).all(-1) if same.ndim > tensordict.ndim else same
+            next_features = torch.empty_like(features)
+            next_features[..., :-1, :] = features[..., 1:, :]
+            if (~follows).any():
+                next_features[~follows] = self._encode(next_td[~follows])
+        tensordict.set(key, features)
+        tensordict.set(("next", key), next_features)
         return tensordict
+
+    def _encode(self, tensordict: TensorDictBase) -> Tensor:
+        """Features of a batch of any shape, computed ``chunk_size`` rows at a time."""
+        flat = tensordict.reshape(-1)
+        if not flat.numel():
+            return torch.empty(*tensordict.shape, self.head.in_features)
+        chunks = [self._features(flat[i : i + self.chunk_size]) for i in range(0, flat.numel(), self.chunk_size)]
+        return torch.cat(chunks).reshape(*tensordict.shape, -1)
 
     def _cached_or_computed(self, chunk: TensorDictBase) -> tuple[Tensor, Tensor]:
         key = self.features_key
@@ -239,14 +291,14 @@ class LstsqQLoss(LossModule):
             features, next_features = self._features(chunk), self._features(chunk.get("next"))
         return features, next_features
 
-    def _chunks(self, data: TensorDictBase | Iterable[TensorDictBase]) -> Iterable[TensorDictBase]:
+    def _chunks(self, data: TensorDictBase | Iterable[TensorDictBase], rows: int) -> Iterable[TensorDictBase]:
         batches = [data] if isinstance(data, TensorDictBase) else data
         for batch in batches:
             if not isinstance(batch, TensorDictBase):
                 raise TypeError(f"solve data must be TensorDicts, got {type(batch).__name__}")
             flat = batch.reshape(-1)
-            for start in range(0, flat.shape[0], self.chunk_size):
-                yield flat[start : start + self.chunk_size]
+            for start in range(0, flat.shape[0], rows):
+                yield flat[start : start + rows]
 
     def _prepare_chunk(self, chunk: TensorDictBase) -> _Chunk:
         keys = self.tensor_keys
@@ -261,13 +313,14 @@ class LstsqQLoss(LossModule):
             transition.set(keys.steps_to_next_obs, chunk.get(keys.steps_to_next_obs))
         with torch.no_grad():
             features, next_features = self._cached_or_computed(chunk)
-        action = chunk.get(keys.action)
+        return _Chunk(features, next_features, self._action_index(chunk.get(keys.action), features), transition)
+
+    def _action_index(self, action: Tensor, features: Tensor) -> Tensor:
         if action.shape == (*features.shape[:-1], self.head.out_features) and self.head.out_features > 1:
             # One-hot from TorchRL. QValueModule marks every tied maximum; the env executes the
             # first one (OneHot.to_numpy takes the argmax), so that is the action taken.
             action = action.to(torch.long).argmax(-1)
-        action = self.head.action_index(action, features.shape[:-1])
-        return _Chunk(features, next_features, action, transition)
+        return self.head.action_index(action, features.shape[:-1])
 
     def _targets(self, chunk: _Chunk) -> Tensor:
         """TD(0) targets ``(N,)`` of the taken actions under the target head."""
@@ -303,22 +356,33 @@ class LstsqQLoss(LossModule):
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         """TD-error metrics of ``tensordict`` under the current heads; pure, no weight changes."""
         with torch.no_grad():
-            return self._metrics([self._prepare_chunk(c) for c in self._chunks(tensordict)])
+            return self._metrics([self._prepare_chunk(c) for c in self._chunks(tensordict, self._solve_rows(tensordict))])
 
-    def solve_(self, data: TensorDictBase | Iterable[TensorDictBase]) -> TensorDict:
-        """Closed-form update of β from ``data`` (see the class docstring); returns metrics."""
+    def solve_(self, data: TensorDictBase | Iterable[TensorDictBase], *, gram_kept: bool = False) -> TensorDict:
+        """Closed-form update of β from ``data`` (see the class docstring); returns metrics.
+
+        With ``gram_kept=True`` (``"fitted_q"`` only) the head's Gram statistics already hold
+        exactly ``data``'s transitions — kept in step with a replay buffer by
+        :meth:`add_transitions_` / :meth:`forget_transitions_`, as
+        :class:`~torchrl_elm.gram_replay.GramTrackedReplay` does — so only the targets are
+        accumulated: a solve then costs O(N·L·A) for the targets instead of O(N·L²) for the Gram.
+        """
+        if gram_kept and self.mode != "fitted_q":
+            raise ValueError("gram_kept=True needs mode='fitted_q' (online mode decays its statistics)")
         with torch.no_grad():
-            chunks = [self._prepare_chunk(c) for c in self._chunks(data)]
+            chunks = [self._prepare_chunk(c) for c in self._chunks(data, self._solve_rows(data))]
             if not chunks:
                 raise ValueError("solve_ got no transitions")
             head = self.head
             if self.mode == "fitted_q":
-                head.reset_stats()
-                for iteration in range(self.bellman_iterations):
-                    if iteration:
-                        head.reset_targets_()
+                if not gram_kept:
+                    head.reset_stats()
                     for c in chunks:
-                        head.accumulate(c.features, self._targets(c), action=c.action, targets_only=iteration > 0)
+                        head.add_rows_(c.features, action=c.action)
+                for _ in range(self.bellman_iterations):
+                    head.reset_targets_()
+                    for c in chunks:
+                        head.accumulate(c.features, self._targets(c), action=c.action, targets_only=True)
                     self._solve_and_maybe_sync()
             else:
                 head.decay_stats_(self.decay)
@@ -326,6 +390,33 @@ class LstsqQLoss(LossModule):
                     head.accumulate(c.features, self._targets(c), action=c.action)
                 self._solve_and_maybe_sync()
             return self._metrics(chunks)
+
+    def add_transitions_(self, tensordict: TensorDictBase) -> None:
+        """Adds the transitions' features to their actions' Gram statistics (no targets).
+
+        For a replay whose Gram follows its contents (see ``solve_(..., gram_kept=True)``);
+        the features must be cached (:meth:`cache_features_`).
+        """
+        for chunk in self._chunks(tensordict, self._solve_rows(tensordict)):
+            features, action = self._features_and_action(chunk)
+            self.head.add_rows_(features, action=action)
+
+    def forget_transitions_(self, tensordict: TensorDictBase) -> None:
+        """Removes transitions added by :meth:`add_transitions_` (evicted from the replay)."""
+        for chunk in self._chunks(tensordict, self._solve_rows(tensordict)):
+            features, action = self._features_and_action(chunk)
+            self.head.remove_rows_(features, action=action)
+
+    def _features_and_action(self, chunk: TensorDictBase) -> tuple[Tensor, Tensor]:
+        features = chunk.get(self.features_key, None)
+        if features is None:
+            raise KeyError(f"the transitions lack cached features {self.features_key!r}: call cache_features_ first")
+        return features, self._action_index(chunk.get(self.tensor_keys.action), features)
+
+    def _solve_rows(self, data: TensorDictBase | Iterable[TensorDictBase]) -> int:
+        """Rows per solve chunk: large where features are cached (no encoder pass to bound)."""
+        cached = isinstance(data, TensorDictBase) and self.features_key in data.keys(True)
+        return max(self.chunk_size, SOLVE_CHUNK_ROWS) if cached else self.chunk_size
 
     def _solve_and_maybe_sync(self) -> None:
         self.head.solve_()

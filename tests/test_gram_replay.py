@@ -1,0 +1,50 @@
+"""GramTrackedReplay: the Gram follows the replay's contents through evictions."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import torch
+
+from tests.objectives.test_lstsq_q import make_actor, make_data
+from torchrl_elm.gram_replay import GramTrackedReplay
+from torchrl_elm.objectives import LstsqQLoss
+
+
+@pytest.mark.parametrize("double_dqn", [False, True])
+def test_beta_from_tracked_statistics_equals_a_rebuild_through_evictions(double_dqn):
+    loss = LstsqQLoss(make_actor(num_actions=3, features=24), gamma=0.9, bellman_iterations=3, double_dqn=double_dqn)
+    rebuilt = copy.deepcopy(loss)
+    replay = GramTrackedReplay(loss, capacity=100)
+    for step in range(9):  # 9 batches of 37 into 100 slots: evictions wrap around the ring 3 times
+        replay.extend(loss.cache_features_(make_data(n=37, num_actions=3, seed=step)))
+        loss.solve_(replay.contents(), gram_kept=True)
+        rebuilt.solve_(replay.contents())
+        torch.testing.assert_close(loss.head.gram, rebuilt.head.gram, rtol=1e-10, atol=1e-10)
+        torch.testing.assert_close(loss.head.beta, rebuilt.head.beta, rtol=1e-6, atol=1e-9)
+    assert len(replay) == 100 and float(loss.head.total_weight) == 100.0
+
+
+def test_a_batch_larger_than_the_replay_is_rejected():
+    loss = LstsqQLoss(make_actor())
+    with pytest.raises(ValueError, match="a batch of 11 transitions does not fit a replay of capacity 10"):
+        GramTrackedReplay(loss, capacity=10).extend(loss.cache_features_(make_data(n=11)))
+
+
+def test_transitions_need_cached_features():
+    loss = LstsqQLoss(make_actor())
+    with pytest.raises(KeyError, match="cache_features_"):
+        GramTrackedReplay(loss, capacity=10).extend(make_data(n=4))
+
+
+def test_gram_kept_needs_fitted_q():
+    loss = LstsqQLoss(make_actor(), mode="online")
+    with pytest.raises(ValueError, match="gram_kept=True needs mode='fitted_q'"):
+        loss.solve_(loss.cache_features_(make_data(n=4)), gram_kept=True)
+
+
+@pytest.mark.parametrize("capacity", [0, 2.5, True])
+def test_capacity_must_be_a_positive_int(capacity):
+    with pytest.raises(ValueError, match="capacity must be a positive int"):
+        GramTrackedReplay(LstsqQLoss(make_actor()), capacity=capacity)

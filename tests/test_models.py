@@ -1,0 +1,42 @@
+"""The model registry: one entry makes a model valid in the config, the CLI and the pipeline."""
+
+from __future__ import annotations
+
+import pytest
+
+from torchrl_elm import models
+from torchrl_elm.cli import _parser
+from torchrl_elm.config import ConfigError, load_config
+from torchrl_elm.modules import RandomFeatures
+from torchrl_elm.pipeline import make_agent, make_env
+
+
+@pytest.fixture
+def tiny_model():
+    spec = models.register_model(models.ModelSpec("tiny", "a 16-unit random layer", RandomFeatures,
+                                                  {"num_features": 16}))
+    yield spec
+    del models.MODELS[spec.name]
+
+
+def test_a_registered_model_is_a_config_value_a_cli_choice_and_built_by_the_pipeline(tiny_model):
+    cfg = load_config(env="CartPole-v1", model="tiny")
+    assert _parser().parse_args(["train", "--model", "tiny"]).model == "tiny"
+    agent = make_agent(cfg, make_env(cfg, seed=0))
+    assert agent.encoder.out_features == 16 and agent.head.in_features == 16
+
+
+def test_a_name_can_be_registered_once(tiny_model):
+    with pytest.raises(ValueError, match="'tiny' is already registered"):
+        models.register_model(tiny_model)
+
+
+def test_an_unknown_model_gets_a_did_you_mean():
+    with pytest.raises(ConfigError, match=r"model must be one of .* got 'hlem' \(did you mean 'helm'\?\)"):
+        load_config(model="hlem")
+
+
+def test_image_only_models_reject_vector_observations():
+    cfg = load_config(env="CartPole-v1", model="lrf")
+    with pytest.raises(ConfigError, match="needs image observations"):
+        make_agent(cfg, make_env(cfg, seed=0))

@@ -1,0 +1,92 @@
+"""The registry of feature extractors: the one place the CLI, the config and the pipeline read.
+
+Adding an encoder is one :func:`register_model` call: its name becomes a valid ``model`` in
+``TrainConfig``, a ``--model`` choice of the CLI, and the pipeline builds it with its defaults.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import torch
+
+from torchrl_elm.modules import (
+    CHELMEncoder,
+    ConvTrunk,
+    FeatureModule,
+    HELMEncoder,
+    LRFEncoder,
+    RandomFeatures,
+)
+
+Builder = Callable[..., FeatureModule]
+"""``builder(in_shape=..., seed=..., in_key=..., out_key=..., **kwargs)`` → a feature module."""
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """A registered feature extractor.
+
+    Attributes:
+        name: the ``model`` value that selects it.
+        summary: one line for ``--help`` and the docs.
+        build: the constructor, called with the common keywords and the merged kwargs.
+        defaults: constructor arguments that ``TrainConfig.model_kwargs`` overrides key by key.
+        image_only: whether it needs ``(C, H, W)`` observations.
+    """
+
+    name: str
+    summary: str
+    build: Builder
+    defaults: dict[str, Any] = field(default_factory=dict)
+    image_only: bool = False
+
+
+MODELS: dict[str, ModelSpec] = {}
+"""Every registered model by name, in registration order."""
+
+
+def register_model(spec: ModelSpec) -> ModelSpec:
+    """Adds ``spec`` to :data:`MODELS` (a name can be registered once).
+
+    Examples:
+        >>> sorted(MODELS)
+        ['chelm', 'elm', 'helm', 'lrf']
+    """
+    if spec.name in MODELS:
+        raise ValueError(f"model {spec.name!r} is already registered")
+    MODELS[spec.name] = spec
+    return spec
+
+
+def model_names() -> tuple[str, ...]:
+    """The registered model names (the CLI's ``--model`` choices)."""
+    return tuple(MODELS)
+
+
+CHELM_TRUNK_DEFAULTS: dict[str, Any] = {"channels": (16, 32), "kernel_sizes": (5, 3), "strides": (2, 2)}
+"""The CH-ELM trunk's architecture when ``model_kwargs`` names none (and no weights file)."""
+
+
+def _build_chelm(*, trunk: Any = None, trunk_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> FeatureModule:
+    if trunk is None:  # no weights given: a seeded, frozen random conv trunk
+        torch.manual_seed(kwargs["seed"])
+        conv = ConvTrunk(in_channels=kwargs["in_shape"][0], **(trunk_kwargs or CHELM_TRUNK_DEFAULTS))
+        return CHELMEncoder(trunk=conv, **kwargs)
+    # A weights file: its own saved architecture, unless the user spelled one out.
+    return CHELMEncoder(trunk=trunk, trunk_kwargs=trunk_kwargs, **kwargs)
+
+
+register_model(ModelSpec("elm", "basic ELM: random projection + activation", RandomFeatures,
+                         {"num_features": 1024, "activation": "tanh"}))
+register_model(ModelSpec("helm", "H-ELM: stacked ELM sparse autoencoders + a random tanh layer", HELMEncoder,
+                         {"hidden_sizes": (256, 256), "num_features": 1024}))
+register_model(ModelSpec("lrf", "LRF-ELM: random orthogonal conv filters + square-root pooling", LRFEncoder,
+                         {"num_maps": 8, "filter_size": 5, "pool_size": 3, "pool_stride": 4}, image_only=True))
+register_model(ModelSpec(
+    "chelm", "CH-ELM: a frozen CNN trunk (random or pre-trained) + H-ELM", _build_chelm,
+    {"helm": {"hidden_sizes": (256,), "num_features": 1024}},
+    image_only=True,
+))
