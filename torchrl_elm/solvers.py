@@ -22,7 +22,7 @@ logger = logging.getLogger(__name__)
 
 def symmetrize(gram: Tensor) -> Tensor:
     """Returns ``(G + Gᵀ) / 2`` over the last two dims."""
-    return 0.5 * (gram + gram.transpose(-1, -2))
+    return torch.add(gram, gram.transpose(-1, -2)).mul_(0.5)
 
 
 class RidgeFactor:
@@ -72,29 +72,34 @@ class RidgeFactor:
         self.eig_index = torch.arange(k, device=gram.device)
         self.eig: tuple[Tensor, Tensor] | None = None
         if solver == "cholesky":
-            self.chol = torch.empty_like(gram)
-            pending = self.eig_index
-            for attempt in range(max_retries + 1):
-                factor, info = torch.linalg.cholesky_ex(gram[pending] + torch.diag_embed(self.penalty[pending]))
-                ok = info == 0
-                self.chol[pending[ok]] = factor[ok]
-                pending = pending[~ok]
-                if pending.numel() == 0 or attempt == max_retries:
-                    break
-                self.penalty[pending] *= 10.0
-                logger.warning(
-                    "Cholesky failed for %d system(s); retrying with the ridge times %g",
-                    pending.numel(), 10.0 ** (attempt + 1),
-                )
-            self.eig_index = pending
-            if pending.numel():
-                logger.warning("Cholesky failed after %d retries; solving %d system(s) by eigh", max_retries, pending.numel())
-                self.penalty[pending] = penalty
+            self.eig_index = self._factor_cholesky(gram, max_retries)
+            if self.eig_index.numel():
+                logger.warning("Cholesky failed after %d retries; solving %d system(s) by eigh",
+                               max_retries, self.eig_index.numel())
+                self.penalty[self.eig_index] = penalty
         if self.eig_index.numel():
             target = gram[self.eig_index]
             if solver != "pinv":
                 target = target + torch.diag_embed(self.penalty[self.eig_index])
             self.eig = torch.linalg.eigh(target)
+
+    def _factor_cholesky(self, gram: Tensor, max_retries: int) -> Tensor:
+        """Factors every system, retrying failures with 10× the ridge; returns those still failing."""
+        system = gram.clone()
+        system.diagonal(dim1=-2, dim2=-1).add_(self.penalty)
+        self.chol, info = torch.linalg.cholesky_ex(system)  # the common case: one batched call, no copies
+        pending = (info != 0).nonzero().flatten()
+        for attempt in range(max_retries):
+            if not pending.numel():
+                break
+            self.penalty[pending] *= 10.0
+            logger.warning("Cholesky failed for %d system(s); retrying with the ridge times %g",
+                           pending.numel(), 10.0 ** (attempt + 1))
+            factor, info = torch.linalg.cholesky_ex(gram[pending] + torch.diag_embed(self.penalty[pending]))
+            ok = info == 0
+            self.chol[pending[ok]] = factor[ok]
+            pending = pending[~ok]
+        return pending
 
     def _eig_apply(self, rhs: Tensor) -> Tensor:
         evals, evecs = self.eig
