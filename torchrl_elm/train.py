@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import torch
@@ -23,29 +22,9 @@ from torchrl_elm.gram_replay import GramTrackedReplay
 from torchrl_elm.loggers import log_metrics, log_video
 from torchrl_elm.pipeline import Agent, env_reward_threshold, make_agent, make_env, make_eval_env
 from torchrl_elm.run_folder import RunFolder
+from torchrl_elm.timing import PhaseTimes, Stopwatch
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class Stopwatch:
-    """Training wall time that can be paused (evaluation episodes are not training time)."""
-
-    elapsed: float = 0.0
-    _start: float | None = field(default=None, repr=False)
-
-    def start(self) -> None:
-        self._start = time.perf_counter()
-
-    def pause(self) -> None:
-        if self._start is not None:
-            self.elapsed += time.perf_counter() - self._start
-            self._start = None
-
-    @property
-    def seconds(self) -> float:
-        running = 0.0 if self._start is None else time.perf_counter() - self._start
-        return self.elapsed + running
 
 
 def resolved_threshold(cfg: TrainConfig) -> float | None:
@@ -137,27 +116,37 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
     schedule = EvalSchedule(interval=cfg.eval_interval, total_frames=cfg.frames, threshold=resolved_threshold(cfg),
                             stop_on_solve=cfg.stop_on_solve, stop_streak=cfg.stop_streak)
 
-    clock = Stopwatch()
+    clock, times = Stopwatch(), PhaseTimes()
+    times.time_forward(agent.encoder, "encode")  # the encoder's share, inside the phases below
     clock.start()
-    frames = _warm_up(cfg, agent, env, replay)
-    metrics = replay.solve()
+    with times.phase("warm_up"):
+        frames = _warm_up(cfg, agent, env, replay)
+        metrics = replay.solve()
     episode_returns: list[float] = []
     progress = _progress(cfg, frames)
     collector = Collector(env, agent.policy, frames_per_batch=cfg.frames_per_batch,
                           total_frames=cfg.frames - frames, auto_register_policy_transforms=True)
-    for batch in collector:
-        flat = _encoded(agent, batch)
-        replay.extend(flat)
+    batches = iter(collector)
+    while True:
+        with times.phase("collect"):
+            batch = next(batches, None)
+        if batch is None:
+            break
+        with times.phase("store"):
+            flat = _encoded(agent, batch)
+            replay.extend(flat)
         frames += flat.numel()
         agent.exploration.step(flat.numel())
         done = flat["next", "done"].squeeze(-1)
         episode_returns += flat["next", "episode_reward"][done].squeeze(-1).tolist()
         tic = time.perf_counter()
-        metrics = replay.solve()
+        with times.phase("solve"):
+            metrics = replay.solve()
         train_metrics = {f"train/{k}": float(v) for k, v in metrics.items()}
         train_metrics["train/epsilon"] = float(agent.exploration.eps)
         train_metrics["time/update_seconds"] = time.perf_counter() - tic
         train_metrics["time/train_seconds"] = clock.seconds
+        train_metrics["time/fps"] = frames / clock.seconds
         if episode_returns:
             train_metrics["train/episode_return"] = sum(episode_returns[-10:]) / len(episode_returns[-10:])
         log_metrics(run.logger, train_metrics, frames)
@@ -166,7 +155,8 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
                              eps=train_metrics["train/epsilon"])
         if schedule.due(frames):
             clock.pause()
-            result = _evaluate(agent, eval_env, periodic_seeds)
+            with times.phase("eval"):
+                result = _evaluate(agent, eval_env, periodic_seeds)
             log_metrics(run.logger, {f"eval/{k}": v for k, v in result.as_metrics().items()}, frames)
             stop = schedule.record(frames, seconds=clock.seconds, score=result.return_mean)
             if schedule.solve_frames == frames:
@@ -200,6 +190,7 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         "solve_frames": schedule.solve_frames,
         "solve_seconds": schedule.solve_seconds,
         "final_td_error_rmse": float(metrics["td_error_rmse"]),
+        "seconds": times.as_dict(),
         "out": str(run.path),
     }
     run.finish({
