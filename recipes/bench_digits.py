@@ -227,12 +227,12 @@ def run_elm_seed(cfg: ELMConfig, seed: int, split: Split, gcv: bool) -> dict:
         "test_acc": acc,
         "fit_seconds": seconds,
         "ridge": cfg.ridge,
-        "num_features": model.encoder.out_features,
+        "num_features": model.encoder_.out_features,
     }
     if gcv:
         gmodel, gacc, gseconds = fit_elm(cfg, seed, split, ridge="gcv")
         record.update(
-            gcv_ridge=float(gmodel.head.selected_ridge), gcv_test_acc=gacc, gcv_fit_seconds=gseconds
+            gcv_ridge=float(gmodel.head_.selected_ridge), gcv_test_acc=gacc, gcv_fit_seconds=gseconds
         )
     return record
 

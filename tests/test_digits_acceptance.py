@@ -13,6 +13,7 @@ import io
 import json
 import statistics
 
+import numpy as np
 import pytest
 import torch
 
@@ -70,12 +71,12 @@ def test_same_seed_gives_bit_identical_beta_and_predictions(name, fitted, split)
     cfg = CONFIGS[name]
     first, _ = fitted(name)[0]
     again = bench.fit_elm(cfg, 0, split)[0]
-    assert torch.equal(first.head.beta, again.head.beta)
+    assert torch.equal(first.head_.beta, again.head_.beta)
     x_te = _test_inputs(cfg, split)
-    assert torch.equal(first.predict(x_te), again.predict(x_te))
-    assert torch.equal(first.decision_function(x_te), again.decision_function(x_te))
+    assert np.array_equal(first.predict(x_te), again.predict(x_te))
+    assert np.array_equal(first.decision_function(x_te), again.decision_function(x_te))
     other, _ = fitted(name)[1]
-    assert not torch.equal(first.head.beta, other.head.beta)
+    assert not torch.equal(first.head_.beta, other.head_.beta)
 
 
 @pytest.mark.parametrize("name", list(CONFIGS))
@@ -83,26 +84,26 @@ def test_state_dict_round_trip_reproduces_predictions(name, fitted, split):
     cfg = CONFIGS[name]
     model, _ = fitted(name)[0]
     buffer = io.BytesIO()
-    torch.save({"encoder": model.encoder.state_dict(), "head": model.head.state_dict()}, buffer)
+    torch.save({"encoder": model.encoder_.state_dict(), "head": model.head_.state_dict()}, buffer)
     buffer.seek(0)
     state = torch.load(buffer)
 
     encoder = cfg.make(7)  # another seed: everything must come from the state_dict
     encoder.load_state_dict(state["encoder"])
-    head = LstsqHead(in_features=model.head.in_features, out_features=model.head.out_features)
+    head = LstsqHead(in_features=model.head_.in_features, out_features=model.head_.out_features)
     head.load_state_dict(state["head"])
 
     x_te = _test_inputs(cfg, split)
     with torch.no_grad():
-        scores = head.predict(encoder.encode(x_te))
-    assert torch.equal(scores, model.decision_function(x_te))
-    assert torch.equal(model.classes_[scores.argmax(-1)], model.predict(x_te))
+        scores = head.predict(encoder.encode(x_te).double()).numpy()  # the estimator's float64 head
+    assert np.array_equal(scores, model.decision_function(x_te))
+    assert np.array_equal(model.classes_[scores.argmax(-1)], model.predict(x_te))
 
 
 @pytest.mark.parametrize("name", list(CONFIGS))
 def test_no_module_has_trainable_parameters(name, fitted):
     model, _ = fitted(name)[0]
-    for module in (model.encoder, model.head):
+    for module in (model.encoder_, model.head_):
         assert list(module.parameters()) == []
         assert all(not p.requires_grad for p in module.parameters())
         assert not any(b.requires_grad for b in module.buffers())

@@ -1,32 +1,39 @@
-"""The ``torchrl-elm`` command line: ``train`` an agent, ``eval`` a checkpoint.
+"""The ``torchrl-elm`` command line: ``train`` an agent, ``eval`` a checkpoint, ``plot`` runs.
 
 Examples:
     torchrl-elm train --env torchrl_elm/Maze-v0 --model helm --frames 5000 --out runs/maze
     torchrl-elm eval --checkpoint runs/maze --episodes 20 --video runs/maze/greedy.gif
+    torchrl-elm plot runs/maze runs/maze-seed1 --out runs/maze.png
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import logging
 import sys
 from collections.abc import Sequence
 
-from torchrl_elm.config import MODELS, ConfigError, load_config
+from torchrl_elm import __version__
+from torchrl_elm.config import ConfigError, load_config
+from torchrl_elm.models import MODELS
 
 EXIT_USAGE = 2
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="torchrl-elm", description="Closed-form ELM Q-learning on TorchRL.")
+    parser.add_argument("--version", action="version", version=f"torchrl-elm {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     train = sub.add_parser("train", help="train an agent and write summary.json, config.yaml, checkpoint.pt")
     train.add_argument("--env", help="Gymnasium id, e.g. torchrl_elm/Maze-v0 or CartPole-v1")
     train.add_argument("--from-pixels", action="store_true", default=None, help="observe env.render() frames")
     train.add_argument("--obs-key", help="observation key the encoder reads")
-    train.add_argument("--model", choices=MODELS, help="feature extractor")
+    train.add_argument("--model", choices=list(MODELS), help="feature extractor: " + "; ".join(
+        f"{m.name}: {m.summary}" for m in MODELS.values()))
     train.add_argument("--frames", type=int, help="total environment frames")
     train.add_argument("--seed", type=int, help="seed of env, encoder and exploration")
+    train.add_argument("--num-envs", type=int, help="envs stepped together (batched policy and encoder)")
     train.add_argument("--threshold", type=float, help="eval return counted as solved (default: env spec)")
     train.add_argument("--stop-on-solve", action="store_true", default=None, help="stop once solved")
     train.add_argument("--out", help="output folder")
@@ -39,6 +46,11 @@ def _parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--checkpoint", required=True, help="run folder or checkpoint.pt")
     evaluate.add_argument("--episodes", type=int, help="number of episodes (default: the run's eval_episodes)")
     evaluate.add_argument("--video", help="write the first episode to FILE.gif or FILE.mp4")
+    plot = sub.add_parser("plot", help="learning curves (eval return, success rate) of run folders into a PNG")
+    plot.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run folders (seeds of one env+model are averaged)")
+    plot.add_argument("--out", default="learning_curves.png", help="PNG path (default: learning_curves.png)")
+    plot.add_argument("--x", choices=("frames", "seconds", "both"), default="both",
+                      help="x axis: environment frames, training seconds (log scale) or both (default)")
     return parser
 
 
@@ -54,6 +66,7 @@ def _train(args: argparse.Namespace) -> int:
         model=args.model,
         frames=args.frames,
         seed=args.seed,
+        num_envs=args.num_envs,
         threshold=args.threshold,
         stop_on_solve=args.stop_on_solve,
         out=args.out,
@@ -76,11 +89,28 @@ def _eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plot(args: argparse.Namespace) -> int:
+    from torchrl_elm.plots import plot_runs
+
+    print(plot_runs(args.runs, args.out, x=args.x))
+    return 0
+
+
+def _library_logs_to_stderr() -> None:
+    """TorchRL logs to stdout; the commands print their JSON results there, so move it to stderr."""
+    import torchrl  # noqa: F401  (sets up the "torchrl" logger)
+
+    for handler in logging.getLogger("torchrl").handlers:
+        if isinstance(handler, logging.StreamHandler) and handler.stream in (sys.stdout, sys.__stdout__):
+            handler.setStream(sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``torchrl-elm`` and ``python -m torchrl_elm``; returns the exit code."""
     args = _parser().parse_args(argv)
+    _library_logs_to_stderr()
     try:
-        return _train(args) if args.command == "train" else _eval(args)
+        return {"train": _train, "eval": _eval, "plot": _plot}[args.command](args)
     except (ConfigError, FileNotFoundError, ImportError, ValueError, TypeError) as err:
         print(f"torchrl-elm: error: {err}", file=sys.stderr)
         return EXIT_USAGE
