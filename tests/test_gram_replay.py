@@ -48,3 +48,23 @@ def test_gram_kept_needs_fitted_q():
 def test_capacity_must_be_a_positive_int(capacity):
     with pytest.raises(ValueError, match="capacity must be a positive int"):
         GramTrackedReplay(LstsqQLoss(make_actor()), capacity=capacity)
+
+
+def test_bellman_tol_stops_the_rounds_once_beta_settles_near_the_fixed_point():
+    data = make_data(n=400, num_actions=3, seed=1)
+    exact = LstsqQLoss(make_actor(num_actions=3, features=24), gamma=0.5, bellman_iterations=60)
+    early = LstsqQLoss(make_actor(num_actions=3, features=24), gamma=0.5, bellman_iterations=60, bellman_tol=1e-4)
+    exact.solve_(exact.cache_features_(data.clone()))
+    metrics = early.solve_(early.cache_features_(data.clone()))
+    assert 1 < early.bellman_rounds < 60 and exact.bellman_rounds == 60
+    assert metrics["bellman_rounds"] == early.bellman_rounds
+    # Rounds shrink the change geometrically (float32 targets floor it near 1e-6).
+    torch.testing.assert_close(early.head.beta, exact.head.beta, rtol=2e-3, atol=2e-3 * float(exact.head.beta.abs().max()))
+    early.solve_(early.cache_features_(data.clone()))  # the same data again: already at its fixed point
+    assert early.bellman_rounds <= 2
+
+
+@pytest.mark.parametrize("tol", [0.0, 1.0, -1e-3])
+def test_bellman_tol_must_lie_in_the_open_unit_interval(tol):
+    with pytest.raises(ValueError, match="bellman_tol must be None or in"):
+        LstsqQLoss(make_actor(), bellman_tol=tol)

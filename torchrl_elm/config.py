@@ -63,7 +63,10 @@ class TrainConfig:
     loss_mode: Literal["fitted_q", "online"] = "fitted_q"
     """Fitted-Q over the replay at every solve, or online with decayed statistics."""
     bellman_iterations: int = 10
-    """Fitted-Q rounds per solve."""
+    """Fitted-Q rounds per solve (at most, with ``bellman_tol``)."""
+    bellman_tol: float | None = None
+    """Stop a solve's fitted-Q rounds once one moves β by less than this fraction of its norm;
+    None always runs ``bellman_iterations``. Long runs with a large replay need few rounds."""
     decay: float = 0.99
     """Statistics decay per solve in online mode."""
     solve_sample_size: int | None = None
@@ -219,6 +222,8 @@ def _unknown_key(key: str) -> ConfigError:
 
 def parse_override(item: str) -> tuple[list[str], Any]:
     """Parses ``KEY=VALUE`` (``KEY`` may be dotted into a dict field); VALUE is read as YAML."""
+    if cfg.bellman_tol is not None and not 0 < cfg.bellman_tol < 1:
+        raise ConfigError(f"bellman_tol must be in (0, 1), got {cfg.bellman_tol!r}")
     if "=" not in item:
         raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
     key, raw = item.split("=", 1)

@@ -246,6 +246,7 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent:
         double_dqn=cfg.double_dqn,
         mode=cfg.loss_mode,
         bellman_iterations=cfg.bellman_iterations,
+        bellman_tol=cfg.bellman_tol,
         decay=cfg.decay,
     )
     device = torch.device(cfg.device)

@@ -116,9 +116,14 @@ class NormalEquations(nn.Module):
 
     # ------------------------------------------------------------------ validation
     def _check_rows(
-        self, features: Tensor, targets: Tensor | None, index: Tensor | None, weight: Tensor | None
+        self, features: Tensor, targets: Tensor | None, index: Tensor | None, weight: Tensor | None,
+        *, finite_features: bool = True,
     ) -> tuple[Tensor | None, Tensor | None]:
-        """Validates a chunk of rows; returns the index as int64 and the weights in ``dtype``."""
+        """Validates a chunk of rows; returns the index as int64 and the weights in ``dtype``.
+
+        ``finite_features=False`` skips the features' finiteness pass, for rows whose Gram is
+        already in (they were checked when added).
+        """
         if not isinstance(features, Tensor) or not features.is_floating_point():
             raise TypeError(f"features must be a floating point tensor, got {_describe(features)}")
         if features.ndim != 2 or features.shape[1] != self.in_features:
@@ -139,7 +144,8 @@ class NormalEquations(nn.Module):
             expected = (n, self.outputs * (1 if index is not None else self.groups))
             if tuple(targets.shape) != expected:
                 raise ValueError(f"targets must have shape {expected}, got {tuple(targets.shape)}")
-        _check_finite("features", features)
+        if finite_features:
+            _check_finite("features", features)
         if targets is not None:
             _check_finite("targets", targets)
         if index is not None:
@@ -259,7 +265,8 @@ class NormalEquations(nn.Module):
         ``Φᵀ(w t)`` is formed in the features' dtype (float32 features stay float32; at least
         float32), ``CHUNK_ROWS`` rows at a time, each chunk summed into ``rhs`` in ``dtype``.
         The arguments are those of :meth:`add_rows_`; the Gram, the weights and
-        :attr:`gram_version` are left alone.
+        :attr:`gram_version` are left alone, and the features are not checked for NaN / inf again
+        (they were when their rows were added: this runs once per Bellman round over the replay).
 
         Examples:
             >>> stats = NormalEquations(in_features=1, groups=2)
@@ -268,7 +275,7 @@ class NormalEquations(nn.Module):
             tensor([[1., 1.],
                     [2., 1.]], dtype=torch.float64)
         """
-        index, weight = self._check_rows(features, targets, index, weight)
+        index, weight = self._check_rows(features, targets, index, weight, finite_features=False)
         t, tw = self._weighted(targets, weight)
         self.sq_targets += self._per_group(tw * t, index).sum(-1)
         if self.bias:

@@ -86,6 +86,10 @@ class LstsqQLoss(LossModule):
         double_dqn: double-Q targets.
         mode: ``"fitted_q"`` or ``"online"``.
         bellman_iterations: fitted-Q rounds per :meth:`solve_` (``"fitted_q"`` only).
+        bellman_tol: stop a solve's rounds early once one moves β by less than this fraction
+            of its norm (None: always ``bellman_iterations``). A solve that follows a small
+            change of the data starts near its fixed point, so on a large replay it needs few
+            rounds; ``bellman_rounds`` holds how many the last solve ran.
         target_update_interval: solves between target syncs.
         decay: statistics decay per online solve, in (0, 1].
         chunk_size: rows per forward pass when computing features.
@@ -146,6 +150,7 @@ class LstsqQLoss(LossModule):
         double_dqn: bool = False,
         mode: LstsqMode = "fitted_q",
         bellman_iterations: int = 5,
+        bellman_tol: float | None = None,
         target_update_interval: int = 1,
         decay: float = 0.99,
         chunk_size: int = 2048,
@@ -173,11 +178,15 @@ class LstsqQLoss(LossModule):
         self.double_dqn = bool(double_dqn)
         self.mode = mode
         self.bellman_iterations = bellman_iterations
+        if bellman_tol is not None and not (isinstance(bellman_tol, (int, float)) and 0 < bellman_tol < 1):
+            raise ValueError(f"bellman_tol must be None or in (0, 1), got {bellman_tol!r}")
+        self.bellman_tol = None if bellman_tol is None else float(bellman_tol)
         self.target_update_interval = target_update_interval
         self.decay = float(decay)
         self.chunk_size = chunk_size
         self.register_buffer("target_beta", self.head.beta.detach().clone())
         self.register_buffer("num_solves", torch.zeros((), dtype=torch.long))
+        self.bellman_rounds = 0  # rounds the last fitted-Q solve ran
         self.make_value_estimator()  # eagerly, so that state_dict keys do not depend on first use
 
     # ------------------------------------------------------------------ TorchRL plumbing
@@ -379,17 +388,24 @@ class LstsqQLoss(LossModule):
                     head.reset_stats()
                     for c in chunks:
                         head.add_rows_(c.features, action=c.action)
-                for _ in range(self.bellman_iterations):
+                for rounds in range(1, self.bellman_iterations + 1):
+                    previous = head.beta.clone()
                     head.reset_targets_()
                     for c in chunks:
                         head.accumulate(c.features, self._targets(c), action=c.action, targets_only=True)
                     self._solve_and_maybe_sync()
+                    if self.bellman_tol is not None and self._converged(previous):
+                        break
+                self.bellman_rounds = rounds
             else:
                 head.decay_stats_(self.decay)
                 for c in chunks:
                     head.accumulate(c.features, self._targets(c), action=c.action)
                 self._solve_and_maybe_sync()
-            return self._metrics(chunks)
+            metrics = self._metrics(chunks)
+            if self.mode == "fitted_q":
+                metrics.set("bellman_rounds", torch.tensor(float(self.bellman_rounds)))
+            return metrics
 
     def add_transitions_(self, tensordict: TensorDictBase) -> None:
         """Adds the transitions' features to their actions' Gram statistics (no targets).
@@ -417,6 +433,10 @@ class LstsqQLoss(LossModule):
         """Rows per solve chunk: large where features are cached (no encoder pass to bound)."""
         cached = isinstance(data, TensorDictBase) and self.features_key in data.keys(True)
         return max(self.chunk_size, SOLVE_CHUNK_ROWS) if cached else self.chunk_size
+
+    def _converged(self, previous: Tensor) -> bool:
+        """Whether a round moved β by less than ``bellman_tol`` of its norm."""
+        return float((self.head.beta - previous).norm()) <= self.bellman_tol * float(self.head.beta.norm())
 
     def _solve_and_maybe_sync(self) -> None:
         self.head.solve_()
