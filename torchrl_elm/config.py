@@ -210,6 +210,8 @@ def validate(cfg: TrainConfig) -> None:
             f"frames_per_batch={cfg.frames_per_batch} must be a multiple of num_envs={cfg.num_envs} "
             "(every env steps the same number of times per batch)"
         )
+    if cfg.bellman_tol is not None and not 0 < cfg.bellman_tol < 1:
+        raise ConfigError(f"bellman_tol must be in (0, 1), got {cfg.bellman_tol!r}")
     if cfg.solve_sample_size is not None and cfg.solve_sample_size < 1:
         raise ConfigError(f"solve_sample_size must be >= 1, got {cfg.solve_sample_size!r}")
 
@@ -222,8 +224,6 @@ def _unknown_key(key: str) -> ConfigError:
 
 def parse_override(item: str) -> tuple[list[str], Any]:
     """Parses ``KEY=VALUE`` (``KEY`` may be dotted into a dict field); VALUE is read as YAML."""
-    if cfg.bellman_tol is not None and not 0 < cfg.bellman_tol < 1:
-        raise ConfigError(f"bellman_tol must be in (0, 1), got {cfg.bellman_tol!r}")
     if "=" not in item:
         raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
     key, raw = item.split("=", 1)
