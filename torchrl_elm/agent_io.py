@@ -6,39 +6,63 @@ from pathlib import Path
 from typing import Any
 
 from torchrl_elm.checkpoint import load_checkpoint
-from torchrl_elm.config import TrainConfig
+from torchrl_elm.config import ConfigError, TrainConfig
+from torchrl_elm.errors import CheckpointError
 from torchrl_elm.evaluation import evaluate, final_eval_seeds
 from torchrl_elm.pipeline import Agent, make_agent, make_env, make_eval_env
-from torchrl_elm.video import write_video
+from torchrl_elm.recording import record_episode
+from torchrl_elm.video import VIDEO_SUFFIXES, write_video
 
 
 def load_agent(path: str | Path) -> tuple[TrainConfig, Agent]:
-    """The config and agent (encoder buffers, β, target β, statistics, ε) of a checkpoint."""
+    """The config and agent (encoder buffers, β, target β, statistics, ε) of a checkpoint.
+
+    Raises:
+        FileNotFoundError: when there is no checkpoint at ``path``.
+        CheckpointError: when it is not a readable torchrl_elm checkpoint, or does not fit the
+            agent its own config builds.
+    """
     payload = load_checkpoint(path)
-    cfg = TrainConfig(**payload["config"])
+    try:
+        cfg = TrainConfig(**payload["config"])
+    except (ConfigError, TypeError) as err:
+        raise CheckpointError(f"{str(path)!r} holds an invalid config: {err}") from err
     env = make_env(cfg, seed=cfg.seed)
-    agent = make_agent(cfg, env)
-    agent.loss.load_state_dict(payload["loss"])
-    agent.exploration.load_state_dict(payload["exploration"])
-    env.close()
+    try:
+        agent = make_agent(cfg, env)
+        agent.loss.load_state_dict(payload["loss"])
+        agent.exploration.load_state_dict(payload["exploration"])
+    except (RuntimeError, KeyError) as err:  # load_state_dict: missing, unexpected or mis-shaped entries
+        raise CheckpointError(f"{str(path)!r} does not match the agent its config builds: "
+                              f"{' '.join(str(err).split())[:300]}") from err
+    finally:
+        env.close()
     return cfg, agent
 
 
 def evaluate_checkpoint(path: str | Path, *, episodes: int | None = None, video: str | None = None) -> dict[str, Any]:
     """Greedy evaluation on the run's final (held-out) seeds: reproduces its summary's figures.
 
+    With ``video``, the first episode is written there (replayed with ``render()`` for a
+    vector-state env); an env that cannot render gives ``"video": None`` and a warning.
+
     Examples:
         >>> evaluate_checkpoint("runs/maze", episodes=5)  # doctest: +SKIP
         {'checkpoint': 'runs/maze', 'episodes': 5, 'return_mean': 0.95, ...}
     """
+    if video is not None and Path(video).suffix.lower() not in VIDEO_SUFFIXES:
+        raise ValueError(f"video file must end in .gif or .mp4, got {video!r}")
     cfg, agent = load_agent(path)
     n = episodes or cfg.eval_episodes
     seeds = final_eval_seeds(cfg.seed, n)
     env = make_eval_env(cfg, seeds)
-    result = evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key, record_first=video is not None)
-    env.close()
+    try:
+        result = evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key)
+    finally:
+        env.close()
     out: dict[str, Any] = {"checkpoint": str(path), "env": cfg.env, "model": cfg.model, "episodes": n,
                            **result.as_metrics(), "returns": result.returns}
     if video is not None:
-        out["video"] = str(write_video(video, result.frames))
+        frames = record_episode(cfg, agent, seeds[0])
+        out["video"] = str(write_video(video, frames)) if frames else None
     return out

@@ -1,7 +1,13 @@
 """The ``torchrl-elm`` command line: ``train`` an agent, ``eval`` a checkpoint, ``plot`` runs.
 
+Exit codes: 0 done; 2 bad input (one line on stderr, nothing written); 1 an internal failure
+after a run started (a bug, a diverging solve, a full disk), with the unfinished run kept for
+``--resume``; 128 + N when signal N (SIGINT 2, SIGTERM 15) stopped a run after checkpointing it;
+141 when the reader of stdout went away (``torchrl-elm eval | head``).
+
 Examples:
     torchrl-elm train --env torchrl_elm/Maze-v0 --model helm --frames 5000 --out runs/maze
+    torchrl-elm train --resume runs/maze
     torchrl-elm eval --checkpoint runs/maze --episodes 20 --video runs/maze/greedy.gif
     torchrl-elm plot runs/maze runs/maze-seed1 --out runs/maze.png
 """
@@ -11,14 +17,22 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 
 from torchrl_elm import __version__
-from torchrl_elm.config import ConfigError, load_config
+from torchrl_elm.config import ConfigError, TrainConfig, load_config
+from torchrl_elm.errors import NumericalFailure, TrainingFailed, TrainingInterrupted, resume_hint
 from torchrl_elm.models import MODELS
 
 EXIT_USAGE = 2
+EXIT_INTERNAL = 1
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a writer killed by a closed pipe
+_USER_ERRORS = (ConfigError, OSError, ImportError, ValueError, TypeError)
+"""Raised before a run starts, these are bad input (a path that cannot be read or written
+included); failures after a run started arrive as TrainingFailed."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -42,6 +56,8 @@ def _parser() -> argparse.ArgumentParser:
     train.add_argument("--config", help="YAML file of TrainConfig fields (a recipe)")
     train.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override any config field, e.g. --set ridge=0.01 --set model_kwargs.num_features=512")
+    train.add_argument("--resume", metavar="DIR",
+                       help="continue the unfinished (interrupted or killed) run of run folder DIR with its own config")
     evaluate = sub.add_parser("eval", help="evaluate a checkpoint greedily on the run's final (held-out) evaluation seeds")
     evaluate.add_argument("--checkpoint", required=True, help="run folder or checkpoint.pt")
     evaluate.add_argument("--episodes", type=int, help="number of episodes (default: the run's eval_episodes)")
@@ -54,10 +70,29 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _train(args: argparse.Namespace) -> int:
-    from torchrl_elm.train import train
+_RESUME_ALONE = ("env", "from_pixels", "obs_key", "model", "frames", "seed", "num_envs", "threshold",
+                 "stop_on_solve", "out", "logger", "device", "config")
 
-    cfg = load_config(
+
+def _train(args: argparse.Namespace) -> int:
+    from torchrl_elm.train import resume, train
+
+    if args.resume is not None:
+        given = [f"--{name.replace('_', '-')}" for name in _RESUME_ALONE if getattr(args, name) is not None]
+        given += ["--set"] if args.overrides else []
+        if given:
+            raise ConfigError(f"--resume continues the run with its own config: drop {', '.join(given)}")
+        summary = resume(args.resume)
+    else:
+        summary = train(_config(args))
+    print(json.dumps(summary, indent=2))
+    print(f"results: {summary['out']}/summary.json, config.yaml, checkpoint.pt")
+    return 0
+
+
+def _config(args: argparse.Namespace) -> TrainConfig:
+    """The TrainConfig of ``train``'s options: ``--config``, then the flags, then ``--set``."""
+    return load_config(
         args.config,
         args.overrides,
         env=args.env,
@@ -73,10 +108,6 @@ def _train(args: argparse.Namespace) -> int:
         logger=args.logger,
         device=args.device,
     )
-    summary = train(cfg)
-    print(json.dumps(summary, indent=2))
-    print(f"results: {summary['out']}/summary.json, config.yaml, checkpoint.pt")
-    return 0
 
 
 def _eval(args: argparse.Namespace) -> int:
@@ -96,24 +127,67 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Stderr:
+    """Writes to whatever ``sys.stderr`` is at the time (a stream fixed once may be closed later)."""
+
+    def write(self, text: str) -> int:
+        return sys.stderr.write(text)
+
+    def flush(self) -> None:
+        sys.stderr.flush()
+
+
 def _library_logs_to_stderr() -> None:
     """TorchRL logs to stdout; the commands print their JSON results there, so move it to stderr."""
     import torchrl  # noqa: F401  (sets up the "torchrl" logger)
 
     for handler in logging.getLogger("torchrl").handlers:
         if isinstance(handler, logging.StreamHandler) and handler.stream in (sys.stdout, sys.__stdout__):
-            handler.setStream(sys.stderr)
+            handler.setStream(_Stderr())
+
+
+def _error(message: str) -> None:
+    print("torchrl-elm: " + " ".join(message.split()), file=sys.stderr)
+
+
+def _stdout_gone() -> int:
+    """The reader of stdout went away: point stdout at /dev/null so the exit flush cannot fail."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+    return EXIT_BROKEN_PIPE
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``torchrl-elm`` and ``python -m torchrl_elm``; returns the exit code."""
+    """Entry point of ``torchrl-elm`` and ``python -m torchrl_elm``; returns the exit code (module docstring)."""
     args = _parser().parse_args(argv)
     _library_logs_to_stderr()
     try:
-        return {"train": _train, "eval": _eval, "plot": _plot}[args.command](args)
-    except (ConfigError, FileNotFoundError, ImportError, ValueError, TypeError) as err:
-        print(f"torchrl-elm: error: {err}", file=sys.stderr)
+        code = {"train": _train, "eval": _eval, "plot": _plot}[args.command](args)
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        return _stdout_gone()
+    except TrainingInterrupted as err:
+        _error(f"interrupted: {err}; {resume_hint(err)}")
+        return 128 + err.signum
+    except TrainingFailed as err:
+        if err.__cause__ is not None and not isinstance(err, NumericalFailure):  # a bug: show where
+            traceback.print_exception(err.__cause__, file=sys.stderr)
+        # resuming a diverged run with its own settings would diverge again: the message says what to change
+        hint = "the finished run in --out is unchanged" if isinstance(err, NumericalFailure) else resume_hint(err)
+        _error(f"internal error (not a problem with your input): {err}; {hint}")
+        return EXIT_INTERNAL
+    except _USER_ERRORS as err:
+        _error(f"error: {err}")
         return EXIT_USAGE
+    except KeyboardInterrupt:
+        _error("interrupted")
+        return 130
+    except Exception as err:  # a bug outside a run (building it, evaluating a checkpoint): report it
+        traceback.print_exc(file=sys.stderr)
+        _error(f"internal error (a bug, not a problem with your input): {type(err).__name__}: {err}")
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -13,6 +14,7 @@ import torch
 import yaml
 
 from torchrl_elm.models import MODELS
+from torchrl_elm.safe_yaml import MAX_BYTES, load_yaml
 
 LoggerName = Literal["csv", "tensorboard", "wandb", "none"]
 
@@ -116,6 +118,9 @@ class TrainConfig:
     """Show a tqdm progress bar."""
     threads: int | None = 1
     """torch intra-op threads (1 avoids OpenMP oversubscription on shared CPUs); None keeps torch's."""
+    checkpoint_every: int = 20
+    """Solves between two checkpoints of the unfinished run (what ``train --resume`` continues
+    from); 0 writes none, though SIGINT / SIGTERM still checkpoint before the run exits."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -162,6 +167,8 @@ def _check_type(name: str, value: Any, hint: Any) -> Any:
                 pass
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{name} must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ConfigError(f"{name} must be a finite number, got {value!r}")
         return float(value)
     if hint is str:
         if not isinstance(value, str):
@@ -170,6 +177,9 @@ def _check_type(name: str, value: Any, hint: Any) -> Any:
     if origin is dict:
         if not isinstance(value, dict):
             raise ConfigError(f"{name} must be a mapping, got {value!r}")
+        bad = [k for k in value if not isinstance(k, str)]
+        if bad:
+            raise ConfigError(f"{name} keys must be strings, got {bad[0]!r}")
         return value
     return value
 
@@ -187,9 +197,11 @@ def validate(cfg: TrainConfig) -> None:
     for name in positive:
         if getattr(cfg, name) < 1:
             raise ConfigError(f"{name} must be >= 1, got {getattr(cfg, name)!r}")
-    for name in ("init_random_frames", "encoder_fit_frames"):
+    for name in ("init_random_frames", "encoder_fit_frames", "checkpoint_every"):
         if getattr(cfg, name) < 0:
             raise ConfigError(f"{name} must be >= 0, got {getattr(cfg, name)!r}")
+    if not 0 <= cfg.seed < 2**32:
+        raise ConfigError(f"seed must be in [0, 2**32), got {cfg.seed!r}")
     if cfg.ridge <= 0:
         raise ConfigError(f"ridge must be > 0, got {cfg.ridge!r}")
     if not 0 <= cfg.gamma <= 1:
@@ -216,7 +228,9 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"solve_sample_size must be >= 1, got {cfg.solve_sample_size!r}")
 
 
-def _unknown_key(key: str) -> ConfigError:
+def _unknown_key(key: Any) -> ConfigError:
+    if not isinstance(key, str):
+        return ConfigError(f"config keys must be strings, got {key!r}")
     close = difflib.get_close_matches(key, list(_fields()), n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""
     return ConfigError(f"unknown config key {key!r}{hint}")
@@ -233,9 +247,9 @@ def parse_override(item: str) -> tuple[list[str], Any]:
     if len(path) > 1 and get_origin(_fields()[path[0]]) is not dict:
         raise ConfigError(f"{path[0]} is not a mapping; cannot set {key!r}")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = load_yaml(raw) if raw.strip() else None
     except yaml.YAMLError as err:
-        raise ConfigError(f"cannot parse the value of {key!r}: {raw!r}") from err
+        raise ConfigError(f"cannot parse the value of {key!r}: {_problem(err)}") from err
     return path, value
 
 
@@ -255,10 +269,7 @@ def load_config(
         file = Path(path)
         if not file.is_file():
             raise ConfigError(f"config file not found: {str(file)!r}")
-        try:
-            loaded = yaml.safe_load(file.read_text()) or {}
-        except yaml.YAMLError as err:
-            raise ConfigError(f"config file {str(file)!r} is not valid YAML: {err}") from err
+        loaded = _read_yaml_file(file) or {}
         if not isinstance(loaded, dict):
             raise ConfigError(f"config file {str(file)!r} must hold a mapping, got {type(loaded).__name__}")
         data.update(loaded)
@@ -278,6 +289,29 @@ def load_config(
         if key not in _fields():
             raise _unknown_key(key)
     return TrainConfig(**data)
+
+
+def _problem(err: yaml.YAMLError) -> str:
+    """A YAML error as one line: what is wrong and where."""
+    problem = getattr(err, "problem", None) or str(err)
+    mark = getattr(err, "problem_mark", None)
+    return f"{problem} (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else problem
+
+
+def _read_yaml_file(file: Path) -> Any:
+    """The YAML in ``file``, or a ConfigError saying why it cannot be read."""
+    try:
+        if file.stat().st_size > MAX_BYTES:
+            raise ConfigError(f"config file {str(file)!r} is larger than {MAX_BYTES} bytes")
+        text = file.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"config file {str(file)!r} is not UTF-8 text") from err
+    except OSError as err:
+        raise ConfigError(f"cannot read config file {str(file)!r}: {err.strerror}") from err
+    try:
+        return load_yaml(text)
+    except yaml.YAMLError as err:
+        raise ConfigError(f"config file {str(file)!r} is not valid YAML: {_problem(err)}") from err
 
 
 def save_config(cfg: TrainConfig, path: str | Path) -> None:

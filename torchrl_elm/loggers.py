@@ -11,9 +11,11 @@ Where each backend writes, for a run folder ``<out>``:
   ``<out>``, which uploads every unsynced run of ``<out>/wandb``).
 * ``none``: nothing.
 
-A run folder holds one run: like ``summary.json`` and ``checkpoint.pt``, the CSV / TensorBoard
-logs of an earlier run into the same folder are replaced (TorchRL's CSV logger would append to
-them, mixing both runs' curves). W&B runs are separate folders and are kept.
+A run writes its logs into its fresh staging folder (:mod:`torchrl_elm.run_folder`), so they never
+mix with an earlier run's. A resumed run continues its CSV files from its checkpoint's step (rows
+logged after it are dropped) and tells TensorBoard to purge the events after it; W&B starts a
+new offline run beside the first. Media logging never fails a run: a video that cannot be
+encoded or logged is skipped with a warning.
 """
 
 from __future__ import annotations
@@ -22,7 +24,6 @@ import importlib.util
 import io
 import logging
 import os
-import shutil
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,7 @@ from typing import Any
 import numpy as np
 from torchrl.record.loggers import Logger, get_logger
 
+from torchrl_elm.atomic_files import write_text_atomic
 from torchrl_elm.config import ConfigError, TrainConfig
 
 log = logging.getLogger(__name__)
@@ -37,16 +39,36 @@ log = logging.getLogger(__name__)
 _EXTRA = {"wandb": ("wandb", "wandb"), "tensorboard": ("tensorboard", "tensorboard")}
 
 
-def make_logger(cfg: TrainConfig, out_dir: Path) -> Logger | None:
+def check_logger(cfg: TrainConfig) -> None:
+    """Raises ConfigError, naming the extra to install, when ``cfg.logger``'s package is missing.
+
+    Examples:
+        >>> from torchrl_elm.config import load_config
+        >>> check_logger(load_config(logger="csv"))
+    """
+    if cfg.logger in _EXTRA:
+        module, extra = _EXTRA[cfg.logger]
+        if importlib.util.find_spec(module) is None:
+            raise ConfigError(
+                f"logger {cfg.logger!r} needs the {extra!r} extra: pip install 'torchrl_elm[{extra}]'"
+            )
+
+
+def make_logger(cfg: TrainConfig, out_dir: Path, *, name: str | None = None,
+                resume_step: int | None = None) -> Logger | None:
     """``get_logger`` for ``cfg.logger`` writing under ``out_dir``; None for ``"none"``.
 
     W&B honours ``WANDB_MODE`` (default ``offline``, which needs no server or account), writes its
     run folder under ``out_dir/wandb`` and logs the resolved config as the run's config. CSV and
-    TensorBoard write under ``out_dir/logs/<out_dir.name>`` and get the flattened config as hparams.
+    TensorBoard write under ``out_dir/logs/<name>`` and get the flattened config as hparams.
 
     Args:
         cfg: the run's configuration (``cfg.logger`` picks the backend).
-        out_dir: the run folder.
+        out_dir: the folder the run writes into.
+        name: the experiment name (default: ``out_dir.name``).
+        resume_step: for a resumed run, the step of its checkpoint: the CSV rows after it are
+            dropped (0 drops them all), TensorBoard purges the events after it, the hparams are
+            not logged again.
 
     Returns:
         The TorchRL logger, or None when ``cfg.logger == "none"``.
@@ -61,13 +83,8 @@ def make_logger(cfg: TrainConfig, out_dir: Path) -> Logger | None:
     """
     if cfg.logger == "none":
         return None
-    if cfg.logger in _EXTRA:
-        module, extra = _EXTRA[cfg.logger]
-        if importlib.util.find_spec(module) is None:
-            raise ConfigError(
-                f"logger {cfg.logger!r} needs the {extra!r} extra: pip install 'torchrl_elm[{extra}]'"
-            )
-    name = out_dir.name
+    check_logger(cfg)
+    name = name or out_dir.name
     if cfg.logger == "wandb":
         wandb_kwargs: dict[str, Any] = {
             "mode": os.environ.get("WANDB_MODE", "offline"),
@@ -78,13 +95,40 @@ def make_logger(cfg: TrainConfig, out_dir: Path) -> Logger | None:
         }
         # the logger's directory is W&B's ``dir``: the run lands in ``out_dir/wandb/``
         return get_logger("wandb", logger_name=str(out_dir), experiment_name=name, wandb_kwargs=wandb_kwargs)
-    previous = out_dir / "logs" / name
-    if previous.is_dir():
-        log.warning("replacing the logs of an earlier run in %s", previous)
-        shutil.rmtree(previous)
+    if resume_step is not None and cfg.logger == "csv":
+        trim_csv_logs(out_dir / "logs" / name, resume_step)
     logger = get_logger(cfg.logger, logger_name=str(out_dir / "logs"), experiment_name=name)
-    logger.log_hparams(_flat(cfg.to_dict()))
+    if resume_step is None:
+        logger.log_hparams(_flat(cfg.to_dict()))
+    elif cfg.logger == "tensorboard":
+        from torch.utils.tensorboard import SummaryWriter
+
+        log_dir = logger.experiment.log_dir
+        logger.experiment.close()
+        logger.experiment = SummaryWriter(log_dir=log_dir, purge_step=resume_step + 1)
     return logger
+
+
+def trim_csv_logs(log_dir: Path, step: int) -> None:
+    """Drops the rows after ``step`` (and any half-written last row) from a CSV log folder.
+
+    Each file is rewritten atomically, so a crash while trimming loses nothing.
+
+    Examples:
+        >>> import tempfile
+        >>> folder = Path(tempfile.mkdtemp())
+        >>> _ = (folder / "scalars").mkdir(), (folder / "scalars" / "x.csv").write_text("40,1.0\\n80,2.0\\n12")
+        >>> trim_csv_logs(folder, 40)
+        >>> (folder / "scalars" / "x.csv").read_text()
+        '40,1.0\\n'
+    """
+    for file in sorted((log_dir / "scalars").rglob("*.csv")):
+        kept = []
+        for line in file.read_text().splitlines(keepends=True):
+            head = line.split(",", 1)[0]
+            if line.endswith("\n") and head.lstrip("-").isdigit() and int(head) <= step:
+                kept.append(line)
+        write_text_atomic(file, "".join(kept))
 
 
 def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -99,6 +143,11 @@ def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 def _is_wandb(logger: Logger) -> bool:
     return type(logger).__name__ == "WandbLogger"
+
+
+def takes_video(logger: Logger | None) -> bool:
+    """Whether :func:`log_video` sends videos to ``logger`` (W&B only), so frames are worth recording."""
+    return logger is not None and _is_wandb(logger)
 
 
 def log_metrics(logger: Logger | None, metrics: dict[str, float | None], step: int) -> None:
@@ -123,8 +172,9 @@ def log_video(logger: Logger | None, name: str, frames: list[np.ndarray], step: 
 
     The GIF is encoded by :func:`torchrl_elm.video.write_video` (imageio + Pillow) and handed to
     ``wandb.Video`` as bytes, so neither moviepy (which ``wandb.Video`` needs for raw arrays and
-    TorchRL's ``WandbLogger.log_video`` insists on) nor ffmpeg is needed. Other backends, and a
-    missing imageio, skip the video with a log message: a finished training run never fails on it.
+    TorchRL's ``WandbLogger.log_video`` insists on) nor ffmpeg is needed. Other backends skip the
+    video; a missing imageio or any failure to encode or log it skips it with a warning: a
+    training run never fails on it.
 
     Args:
         logger: a logger from :func:`make_logger` (None does nothing).
@@ -139,14 +189,13 @@ def log_video(logger: Logger | None, name: str, frames: list[np.ndarray], step: 
 
     from torchrl_elm.video import write_video
 
-    with tempfile.TemporaryDirectory() as tmp:
-        try:
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
             path = write_video(Path(tmp) / "episode.gif", frames, fps=fps)
-        except ImportError as err:
-            log.warning("video %r not logged: %s", name, err)
-            return
-        gif = io.BytesIO(path.read_bytes())
-    logger.log_metrics({name: wandb.Video(gif, format="gif")}, step=step)
+            gif = io.BytesIO(path.read_bytes())
+        logger.log_metrics({name: wandb.Video(gif, format="gif")}, step=step)
+    except Exception as err:  # a video never fails a run
+        log.warning("video %r not logged: %s", name, err)
 
 
 def close_logger(logger: Logger | None) -> None:

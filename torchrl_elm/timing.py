@@ -42,16 +42,19 @@ class Stopwatch:
 class PhaseTimes:
     """Seconds spent per named phase of the loop, and in a module's forward passes.
 
+    Args:
+        seconds: the phases' seconds so far (a resumed run continues the interrupted one's).
+
     Examples:
-        >>> times = PhaseTimes()
+        >>> times = PhaseTimes({"warm_up": 1.5})
         >>> with times.phase("solve"):
         ...     pass
         >>> sorted(times.as_dict())
-        ['solve']
+        ['solve', 'warm_up']
     """
 
-    def __init__(self) -> None:
-        self._seconds: dict[str, float] = defaultdict(float)
+    def __init__(self, seconds: dict[str, float] | None = None) -> None:
+        self._seconds: dict[str, float] = defaultdict(float, seconds or {})
 
     @contextmanager
     def phase(self, name: str) -> Iterator[None]:

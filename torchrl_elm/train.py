@@ -1,27 +1,46 @@
 """The training loop: Collector → replay buffer → LstsqQLoss.solve_ → greedy evaluation.
 
 Reads top to bottom like a CleanRL script, but every piece is a TorchRL object or a
-torchrl_elm module, built by :mod:`torchrl_elm.pipeline`.
+torchrl_elm module, built by :mod:`torchrl_elm.pipeline`. Everything that can reject the input
+(config, output folder, logger, env, model) is checked before the run folder is touched. A run
+works in the staging folder of :mod:`torchrl_elm.run_folder`, checkpoints there every
+``checkpoint_every`` solves and on SIGINT / SIGTERM (at a batch boundary), and replaces its
+``--out`` folder only when it has finished. :func:`resume` continues an unfinished run from its
+last checkpoint to the same summary (timings aside) as a run that was never stopped.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
+import math
+import signal
 import time
+from pathlib import Path
 from typing import Any
 
 import torch
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
-from torchrl_elm.checkpoint import rng_state
+from torchrl_elm.checkpoint import rng_state, set_rng_state
 from torchrl_elm.config import ConfigError, TrainConfig
+from torchrl_elm.divergence import numerical_failure
+from torchrl_elm.errors import TrainingFailed, TrainingInterrupted
 from torchrl_elm.eval_schedule import EvalSchedule
 from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate, final_eval_seeds
 from torchrl_elm.gram_replay import GramTrackedReplay
-from torchrl_elm.loggers import log_metrics, log_video
+from torchrl_elm.loggers import check_logger, log_metrics, log_video, takes_video
 from torchrl_elm.pipeline import Agent, env_reward_threshold, make_agent, make_env, make_eval_env
+from torchrl_elm.recording import record_episode
+from torchrl_elm.resume_state import (
+    collector_state,
+    replay_state,
+    restore_collector,
+    restore_replay,
+)
 from torchrl_elm.run_folder import RunFolder
+from torchrl_elm.stop_signals import StopRequest, stop_requests
 from torchrl_elm.timing import PhaseTimes, Stopwatch
 
 log = logging.getLogger(__name__)
@@ -38,6 +57,10 @@ def _check_budget(cfg: TrainConfig, warmup: int) -> None:
             f"frames={cfg.frames} leaves no frames after the {warmup} warm-up frames "
             "(init_random_frames / encoder_fit_frames): the agent would never be trained"
         )
+    batch = max(warmup, cfg.frames_per_batch)
+    if cfg.buffer_size < batch:
+        raise ConfigError(f"buffer_size={cfg.buffer_size} cannot hold one batch of {batch} transitions "
+                          "(the warm-up frames or frames_per_batch)")
 
 
 def warmup_frames(cfg: TrainConfig) -> int:
@@ -46,8 +69,8 @@ def warmup_frames(cfg: TrainConfig) -> int:
     return -(-frames // cfg.num_envs) * cfg.num_envs
 
 
-def _evaluate(agent: Agent, env, seeds: list[int], record: bool = False) -> EvalResult:
-    return evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key, record_first=record)
+def _evaluate(agent: Agent, env, seeds: list[int]) -> EvalResult:
+    return evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key)
 
 
 class _Replay:
@@ -60,6 +83,11 @@ class _Replay:
             self.store = GramTrackedReplay(agent.loss, capacity=cfg.buffer_size)
         else:
             self.store = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer_size))
+
+    @property
+    def buffer(self) -> TensorDictReplayBuffer:
+        """The TorchRL buffer holding the transitions (a checkpoint saves and restores it)."""
+        return self.store.buffer if self.tracked else self.store
 
     def extend(self, batch) -> None:
         self.store.extend(batch)
@@ -77,26 +105,262 @@ def _encoded(agent: Agent, batch):
     return batch.exclude(agent.obs_key, ("next", agent.obs_key)).reshape(-1)
 
 
-def _warm_up(cfg: TrainConfig, agent: Agent, env, replay: _Replay) -> int:
-    """Uniform random frames, then the unsupervised encoder fit (no gradients), stored as features.
-
-    The encoder is frozen from then on, so each transition is encoded once, as it is stored:
-    the replay holds features instead of pixels, and solves never re-run the encoder.
-    """
-    frames = warmup_frames(cfg)
-    collector = Collector(env, None, frames_per_batch=frames, total_frames=frames)  # None: random policy
-    batch = next(iter(collector))
-    collector.shutdown()
-    obs = batch[agent.obs_key]
-    agent.encoder.fit_(obs.reshape(-1, *obs.shape[batch.ndim:]))
-    replay.extend(_encoded(agent, batch))
-    return batch.numel()
+def _one_line(err: BaseException) -> str:
+    return " ".join(f"{type(err).__name__}: {err}".split())
 
 
-def train(cfg: TrainConfig) -> dict[str, Any]:
+class _Run:
+    """One training run's state between the batches of its loop (what a checkpoint saves)."""
+
+    def __init__(self, cfg: TrainConfig, run: RunFolder, agent: Agent, env, eval_env, stop: StopRequest) -> None:
+        self.cfg, self.run, self.agent, self.env, self.eval_env, self.stop = cfg, run, agent, env, eval_env, stop
+        self.periodic_seeds = eval_seeds(cfg.seed, cfg.eval_episodes)
+        self.replay = _Replay(cfg, agent)
+        self.schedule = EvalSchedule(interval=cfg.eval_interval, total_frames=cfg.frames,
+                                     threshold=resolved_threshold(cfg), stop_on_solve=cfg.stop_on_solve,
+                                     stop_streak=cfg.stop_streak)
+        self.clock, self.times = Stopwatch(), PhaseTimes()
+        self.frames = self.batches = 0
+        self.episode_returns: list[float] = []
+        self.metrics: dict[str, float] = {}
+        self.collector: Collector | None = None
+        self.checkpoint_frames: int | None = None
+
+    # ------------------------------------------------------------------ the run, start to end
+    def execute(self) -> dict[str, Any]:
+        if self.run.finished_summary is not None:  # the run had finished; its replacement of --out was completed
+            return self.run.finished_summary
+        payload = self.run.resume_payload
+        if payload is not None and "summary" in payload:  # stopped while finishing: only the commit is left
+            self.run.finish(payload, payload["summary"])
+            return payload["summary"]
+        try:
+            if payload is None:
+                self._warm_up()
+            else:
+                self._restore(payload)
+            self._loop()
+            return self._finish()
+        except (TrainingFailed, TrainingInterrupted):
+            raise
+        except KeyboardInterrupt:  # a second signal: stop now, keep the last checkpoint
+            raise TrainingInterrupted(signal.SIGINT, checkpoint_frames=self.checkpoint_frames,
+                                      resume_dir=self._resume_dir()) from None
+        except Exception as err:
+            raise TrainingFailed(f"training failed at {self.frames} frames: {_one_line(err)}", frames=self.frames,
+                                 checkpoint_frames=self.checkpoint_frames, resume_dir=self._resume_dir()) from err
+        finally:
+            if self.collector is not None:
+                self.collector.shutdown()
+
+    def _resume_dir(self) -> str | None:
+        return str(self.run.target) if self.run.resume_dir else None
+
+    def _warm_up(self) -> None:
+        """Uniform random frames, then the unsupervised encoder fit (no gradients), stored as features.
+
+        The encoder is frozen from then on, so each transition is encoded once, as it is stored:
+        the replay holds features instead of pixels, and solves never re-run the encoder.
+        """
+        cfg, agent = self.cfg, self.agent
+        self.times.time_forward(agent.encoder, "encode")  # the encoder's share, inside the phases below
+        self.clock.start()
+        with self.times.phase("warm_up"):
+            frames = warmup_frames(cfg)
+            collector = Collector(self.env, None, frames_per_batch=frames, total_frames=frames)  # None: random
+            batch = next(iter(collector))
+            collector.shutdown()
+            obs = batch[agent.obs_key]
+            agent.encoder.fit_(obs.reshape(-1, *obs.shape[batch.ndim:]))
+            self._store(_encoded(agent, batch))
+            self.frames = batch.numel()
+            self._solve()
+        self.collector = self._collector(cfg.frames - self.frames)
+
+    def _collector(self, total_frames: int) -> Collector:
+        return Collector(self.env, self.agent.policy, frames_per_batch=self.cfg.frames_per_batch,
+                         total_frames=total_frames, auto_register_policy_transforms=True)
+
+    def _loop(self) -> None:
+        cfg, agent = self.cfg, self.agent
+        batches = iter(self.collector)
+        progress = _progress(cfg, self.frames)
+        try:
+            while True:
+                if self.stop.signum is not None:
+                    self._checkpoint()
+                    raise TrainingInterrupted(self.stop.signum, checkpoint_frames=self.checkpoint_frames,
+                                              resume_dir=self._resume_dir())
+                with self.times.phase("collect"):
+                    batch = next(batches, None)
+                if batch is None:
+                    break
+                with self.times.phase("store"):
+                    flat = _encoded(agent, batch)
+                    self._store(flat)
+                self.frames += flat.numel()
+                self.batches += 1
+                agent.exploration.step(flat.numel())
+                done = flat["next", "done"].squeeze(-1)
+                self.episode_returns += flat["next", "episode_reward"][done].squeeze(-1).tolist()
+                tic = time.perf_counter()
+                with self.times.phase("solve"):
+                    self._solve()
+                train_metrics = {f"train/{k}": v for k, v in self.metrics.items()}
+                train_metrics["train/epsilon"] = float(agent.exploration.eps)
+                train_metrics["time/update_seconds"] = time.perf_counter() - tic
+                train_metrics["time/train_seconds"] = self.clock.seconds
+                train_metrics["time/fps"] = self.frames / self.clock.seconds
+                if self.episode_returns:
+                    last = self.episode_returns[-10:]
+                    train_metrics["train/episode_return"] = sum(last) / len(last)
+                log_metrics(self.run.logger, train_metrics, self.frames)
+                progress.update(flat.numel())
+                progress.set_postfix(ret=train_metrics.get("train/episode_return", float("nan")),
+                                     eps=train_metrics["train/epsilon"])
+                if self.schedule.due(self.frames) and self._evaluate_and_stop():
+                    break
+                if cfg.checkpoint_every and self.batches % cfg.checkpoint_every == 0:
+                    self._checkpoint()
+        finally:
+            progress.close()
+
+    def _evaluate_and_stop(self) -> bool:
+        self.clock.pause()
+        with self.times.phase("eval"):
+            result = _evaluate(self.agent, self.eval_env, self.periodic_seeds)
+        log_metrics(self.run.logger, {f"eval/{k}": v for k, v in result.as_metrics().items()}, self.frames)
+        stop = self.schedule.record(self.frames, seconds=self.clock.seconds, score=result.return_mean)
+        if self.schedule.solve_frames == self.frames:
+            log.info("solved at %d frames, %.1f s", self.frames, self.clock.seconds)
+        self.clock.start()
+        return stop
+
+    def _finish(self) -> dict[str, Any]:
+        cfg, agent = self.cfg, self.agent
+        self.collector.shutdown()
+        self.clock.pause()
+        # The periodic evaluations picked the stopping point, so the reported figures come from a
+        # final evaluation on held-out seeds (``torchrl-elm eval`` replays the same seeds).
+        final_seeds = final_eval_seeds(cfg.seed, cfg.eval_episodes)
+        final_env = make_eval_env(cfg, final_seeds)
+        try:
+            final = _evaluate(agent, final_env, final_seeds)
+        finally:
+            final_env.close()
+        log_metrics(self.run.logger, {f"eval/final_{k}": v for k, v in final.as_metrics().items()}, self.frames)
+        if takes_video(self.run.logger):
+            log_video(self.run.logger, "eval/video", record_episode(cfg, agent, final_seeds[0]), self.frames)
+        summary = {
+            "env": cfg.env,
+            "model": cfg.model,
+            "seed": cfg.seed,
+            "frames": self.frames,
+            "num_envs": cfg.num_envs,
+            "train_seconds": self.clock.seconds,
+            "eval_episodes": cfg.eval_episodes,
+            "eval_return_mean": final.return_mean,
+            "eval_return_std": final.return_std,
+            "eval_success_rate": final.success_rate,
+            "threshold": self.schedule.threshold,
+            "solve_frames": self.schedule.solve_frames,
+            "solve_seconds": self.schedule.solve_seconds,
+            "final_td_error_rmse": self.metrics["td_error_rmse"],
+            "seconds": self.times.as_dict(),
+            "out": str(self.run.target),
+        }
+        self.run.finish({**self._payload(resume=False), "summary": summary}, summary)
+        return summary
+
+    # ------------------------------------------------------------------ numerics
+    def _store(self, flat) -> None:
+        try:
+            self.replay.extend(flat)
+        except ValueError as err:  # non-finite features: the encoder overflowed on these observations
+            raise self._numerical(f"the new transitions' features are not usable ({_one_line(err)})") from err
+
+    def _solve(self) -> None:
+        try:
+            metrics = self.replay.solve()
+        except (ValueError, RuntimeError) as err:  # non-finite targets, a failed factorisation
+            raise self._numerical(f"the solve failed ({_one_line(err)})") from err
+        values = {k: float(v) for k, v in metrics.items()}
+        if not all(math.isfinite(v) for v in values.values()) or not torch.isfinite(self.agent.head.beta).all():
+            raise self._numerical("the fitted-Q iterations diverged (non-finite Q-values)")
+        self.metrics = values
+
+    def _numerical(self, cause: str):
+        return numerical_failure(cause, self.agent.head, self.cfg, frames=self.frames,
+                                 checkpoint_frames=self.checkpoint_frames, resume_dir=self._resume_dir())
+
+    # ------------------------------------------------------------------ checkpoints
+    def _checkpoint(self) -> None:
+        self.clock.pause()
+        with self.times.phase("checkpoint"):
+            self.run.checkpoint(self._payload(resume=True))
+        self.checkpoint_frames = self.frames
+        log.info("checkpoint at %d frames in %s", self.frames, self.run.path)
+        self.clock.start()
+
+    def _payload(self, *, resume: bool) -> dict[str, Any]:
+        agent = self.agent
+        payload: dict[str, Any] = {
+            "config": self.cfg.to_dict(),
+            "loss": agent.loss.state_dict(),
+            "exploration": agent.exploration.state_dict(),
+            "frames": self.frames,
+            "rng": rng_state(),
+        }
+        if resume:
+            payload["resume"] = {
+                "replay": replay_state(self.replay.buffer),
+                "collector": collector_state(self.collector, self.env),
+                "collector_total_frames": int(self.collector.total_frames),
+                "batches": self.batches,
+                "episode_returns": torch.tensor(self.episode_returns, dtype=torch.float64),
+                "metrics": dict(self.metrics),
+                "schedule": dataclasses.asdict(self.schedule),
+                "train_seconds": self.clock.seconds,
+                "seconds": self.times.as_dict(),
+            }
+        return payload
+
+    def _restore(self, payload: dict[str, Any]) -> None:
+        agent = self.agent
+        agent.loss.load_state_dict(payload["loss"])
+        agent.exploration.load_state_dict(payload["exploration"])
+        state = payload["resume"]
+        restore_replay(self.replay.buffer, state["replay"])  # the Gram came with the loss's state
+        self.frames, self.batches = int(payload["frames"]), int(state["batches"])
+        self.episode_returns = state["episode_returns"].tolist()
+        self.metrics = dict(state["metrics"])
+        self.schedule = EvalSchedule(**state["schedule"])
+        self.clock.elapsed = float(state["train_seconds"])
+        self.times = PhaseTimes(state["seconds"])
+        self.times.time_forward(agent.encoder, "encode")
+        self.collector = self._collector(int(state["collector_total_frames"]))
+        restore_collector(self.collector, self.env, state["collector"])
+        set_rng_state(payload["rng"])  # last: building the pieces above drew random numbers
+        self.checkpoint_frames = self.frames
+        log.info("resuming at %d frames from %s", self.frames, self.run.path)
+        self.clock.start()
+
+
+def train(cfg: TrainConfig, *, resume: bool = False) -> dict[str, Any]:
     """Trains one agent and writes ``summary.json``, ``config.yaml`` and ``checkpoint.pt``.
 
-    Returns the summary dict (also written to ``<out>/summary.json``).
+    Args:
+        cfg: the run's configuration; ``cfg.output_dir()`` is the run folder.
+        resume: continue the unfinished run in that folder (its config must equal ``cfg``
+            up to ``progress``) instead of starting a new one.
+
+    Returns:
+        The summary dict (also written to ``<out>/summary.json``).
+
+    Raises:
+        ConfigError, RunFolderError, ValueError, TypeError: bad input, before anything is written.
+        TrainingInterrupted: SIGINT / SIGTERM, after checkpointing the run.
+        TrainingFailed: a failure after the run started (NumericalFailure when the solve diverged).
 
     Examples:
         >>> from torchrl_elm.config import load_config
@@ -104,106 +368,43 @@ def train(cfg: TrainConfig) -> dict[str, Any]:
         ...                             out="/tmp/run", progress=False))
     """
     _check_budget(cfg, warmup_frames(cfg))
+    folder = RunFolder(cfg.output_dir())
+    folder.check(resume=resume)
+    check_logger(cfg)
     if cfg.threads is not None:
         torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
     env = make_env(cfg, seed=cfg.seed, num_envs=cfg.num_envs)
     agent = make_agent(cfg, env)
-    periodic_seeds = eval_seeds(cfg.seed, cfg.eval_episodes)
-    eval_env = make_eval_env(cfg, periodic_seeds)
-    run = RunFolder(cfg)  # after everything that can reject the config
-    replay = _Replay(cfg, agent)
-    schedule = EvalSchedule(interval=cfg.eval_interval, total_frames=cfg.frames, threshold=resolved_threshold(cfg),
-                            stop_on_solve=cfg.stop_on_solve, stop_streak=cfg.stop_streak)
+    eval_env = make_eval_env(cfg, eval_seeds(cfg.seed, cfg.eval_episodes))
+    try:
+        with folder.open(cfg, resume=resume) as run, stop_requests() as stop:  # after everything that can reject
+            return _Run(cfg, run, agent, env, eval_env, stop).execute()
+    finally:
+        env.close()
+        eval_env.close()
 
-    clock, times = Stopwatch(), PhaseTimes()
-    times.time_forward(agent.encoder, "encode")  # the encoder's share, inside the phases below
-    clock.start()
-    with times.phase("warm_up"):
-        frames = _warm_up(cfg, agent, env, replay)
-        metrics = replay.solve()
-    episode_returns: list[float] = []
-    progress = _progress(cfg, frames)
-    collector = Collector(env, agent.policy, frames_per_batch=cfg.frames_per_batch,
-                          total_frames=cfg.frames - frames, auto_register_policy_transforms=True)
-    batches = iter(collector)
-    while True:
-        with times.phase("collect"):
-            batch = next(batches, None)
-        if batch is None:
-            break
-        with times.phase("store"):
-            flat = _encoded(agent, batch)
-            replay.extend(flat)
-        frames += flat.numel()
-        agent.exploration.step(flat.numel())
-        done = flat["next", "done"].squeeze(-1)
-        episode_returns += flat["next", "episode_reward"][done].squeeze(-1).tolist()
-        tic = time.perf_counter()
-        with times.phase("solve"):
-            metrics = replay.solve()
-        train_metrics = {f"train/{k}": float(v) for k, v in metrics.items()}
-        train_metrics["train/epsilon"] = float(agent.exploration.eps)
-        train_metrics["time/update_seconds"] = time.perf_counter() - tic
-        train_metrics["time/train_seconds"] = clock.seconds
-        train_metrics["time/fps"] = frames / clock.seconds
-        if episode_returns:
-            train_metrics["train/episode_return"] = sum(episode_returns[-10:]) / len(episode_returns[-10:])
-        log_metrics(run.logger, train_metrics, frames)
-        progress.update(flat.numel())
-        progress.set_postfix(ret=train_metrics.get("train/episode_return", float("nan")),
-                             eps=train_metrics["train/epsilon"])
-        if schedule.due(frames):
-            clock.pause()
-            with times.phase("eval"):
-                result = _evaluate(agent, eval_env, periodic_seeds)
-            log_metrics(run.logger, {f"eval/{k}": v for k, v in result.as_metrics().items()}, frames)
-            stop = schedule.record(frames, seconds=clock.seconds, score=result.return_mean)
-            if schedule.solve_frames == frames:
-                log.info("solved at %d frames, %.1f s", frames, clock.seconds)
-            clock.start()
-            if stop:
-                break
-    collector.shutdown()
-    progress.close()
-    clock.pause()
 
-    # The periodic evaluations picked the stopping point, so the reported figures come from a
-    # final evaluation on held-out seeds (``torchrl-elm eval`` replays the same seeds).
-    final_seeds = final_eval_seeds(cfg.seed, cfg.eval_episodes)
-    final_env = make_eval_env(cfg, final_seeds)
-    final = _evaluate(agent, final_env, final_seeds, record=True)
-    log_metrics(run.logger, {f"eval/final_{k}": v for k, v in final.as_metrics().items()}, frames)
-    log_video(run.logger, "eval/video", final.frames, frames)
-    summary = {
-        "env": cfg.env,
-        "model": cfg.model,
-        "seed": cfg.seed,
-        "frames": frames,
-        "num_envs": cfg.num_envs,
-        "train_seconds": clock.seconds,
-        "eval_episodes": cfg.eval_episodes,
-        "eval_return_mean": final.return_mean,
-        "eval_return_std": final.return_std,
-        "eval_success_rate": final.success_rate,
-        "threshold": schedule.threshold,
-        "solve_frames": schedule.solve_frames,
-        "solve_seconds": schedule.solve_seconds,
-        "final_td_error_rmse": float(metrics["td_error_rmse"]),
-        "seconds": times.as_dict(),
-        "out": str(run.path),
-    }
-    run.finish({
-        "config": cfg.to_dict(),
-        "loss": agent.loss.state_dict(),
-        "exploration": agent.exploration.state_dict(),
-        "frames": frames,
-        "rng": rng_state(),
-        "summary": summary,
-    }, summary)
-    for e in (env, eval_env, final_env):
-        e.close()
-    return summary
+def resume(out: str | Path, *, progress: bool | None = None) -> dict[str, Any]:
+    """Continues the unfinished (interrupted or killed) run of run folder ``out`` to its end.
+
+    Args:
+        out: the run's ``--out`` folder.
+        progress: show the progress bar (default: as the run did).
+
+    Returns:
+        The summary, as :func:`train` returns it.
+
+    Raises:
+        RunFolderError: when ``out`` has no unfinished run.
+
+    Examples:
+        >>> summary = resume("runs/maze")  # doctest: +SKIP
+    """
+    cfg = RunFolder(out).saved_config()
+    if progress is not None:
+        cfg = dataclasses.replace(cfg, progress=progress)
+    return train(cfg, resume=True)
 
 
 def _progress(cfg: TrainConfig, initial: int):

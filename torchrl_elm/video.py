@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+VIDEO_SUFFIXES = (".gif", ".mp4")
+
 
 def write_video(path: str | Path, frames: list[np.ndarray], *, fps: int = 8, min_size: int = 128) -> Path:
     """Saves ``(H, W, 3)`` uint8 frames to ``path`` (``.gif`` or ``.mp4``), nearest-upscaled.
@@ -15,7 +17,7 @@ def write_video(path: str | Path, frames: list[np.ndarray], *, fps: int = 8, min
         ImportError: naming the extra to install when imageio (or its ffmpeg plugin) is missing.
     """
     path = Path(path)
-    if path.suffix.lower() not in (".gif", ".mp4"):
+    if path.suffix.lower() not in VIDEO_SUFFIXES:
         raise ValueError(f"video file must end in .gif or .mp4, got {str(path)!r}")
     if not frames:
         raise ValueError("no frames to write")

@@ -102,13 +102,21 @@ class ConvTrunk(nn.Module):
 
         Raises:
             FileNotFoundError: if ``path`` does not exist.
-            ValueError: if the file's keys or shapes do not match the architecture.
+            ValueError: if the file is not a torch.save file of a state_dict, or its keys or
+                shapes do not match the architecture.
         """
         path = os.fspath(path)
         if not os.path.isfile(path):
             raise FileNotFoundError(f"no ConvTrunk weights file at {path!r}")
-        blob = torch.load(path, map_location="cpu", weights_only=True)
-        if isinstance(blob, dict) and "state_dict" in blob and "config" in blob:
+        try:
+            blob = torch.load(path, map_location="cpu", weights_only=True)
+        except Exception as err:  # torch.load of arbitrary bytes raises anything (UnpicklingError, KeyError, ...)
+            raise ValueError(f"{path!r} is not a ConvTrunk weights file (not a readable torch.save file of "
+                             f"tensors: {type(err).__name__})") from None
+        if not isinstance(blob, dict):
+            raise ValueError(f"{path!r} is not a ConvTrunk weights file (it holds a {type(blob).__name__}, "
+                             "not a state_dict)")
+        if "state_dict" in blob and "config" in blob:
             config, state = {**blob["config"], **overrides}, blob["state_dict"]
         else:
             config, state = dict(overrides), blob

@@ -357,6 +357,9 @@ class LstsqHead(TensorDictModuleBase):
         n = self.total_weight
         key = (self.stats.gram_version, float(ridge), solver, self.rcond, self.gram.device, self.gram.dtype)
         if self._factor is None or self._factor[0] != key:
+            if not torch.isfinite(self.gram).all():
+                raise ValueError(f"the Gram matrix overflowed {self.gram.dtype} (its entries are not finite): "
+                                 "the features are too large; scale or standardise them")
             factor = RidgeFactor(self.gram / n, ridge * self._penalty_shape(), solver=solver, rcond=self.rcond)
             self._factor = (key, factor)
         prior_stack = self._prior_stack() if use_prior else None

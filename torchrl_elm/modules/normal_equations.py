@@ -13,9 +13,15 @@ _REMOVAL_RTOL = 1e-9
 
 
 def _check_finite(name: str, x: Tensor) -> None:
-    # One reduction instead of an elementwise mask: any NaN/inf (or overflow) makes the sum non-finite.
-    if not torch.isfinite(x.sum()):
-        raise ValueError(f"{name} contain NaN or inf ({int((~torch.isfinite(x)).sum())} entries)")
+    # One reduction instead of an elementwise mask: any NaN/inf makes the sum non-finite. So can
+    # finite values whose sum overflows x's dtype: those are only rejected if float64 overflows too.
+    if torch.isfinite(x.sum()):
+        return
+    bad = int((~torch.isfinite(x)).sum())
+    if bad:
+        raise ValueError(f"{name} contain NaN or inf ({bad} of {x.numel()} entries)")
+    if not torch.isfinite(x.sum(dtype=torch.float64)):
+        raise ValueError(f"{name} are too large to sum in float64 (largest magnitude {float(x.abs().max()):.3g})")
 
 
 class NormalEquations(nn.Module):
