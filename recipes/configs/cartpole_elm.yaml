@@ -6,6 +6,7 @@ gamma: 0.99
 bellman_iterations: 30
 frames: 30000
 frames_per_batch: 500
+num_envs: 1  # 2 or 10 envs took 3,000 more frames to threshold (recipes/README.md)
 init_random_frames: 500
 encoder_fit_frames: 500
 eps_frames: 5000

@@ -11,6 +11,7 @@ model_kwargs:
 standardize: false
 ridge: 0.001
 frames_per_batch: 1000
+num_envs: 20
 bellman_iterations: 1
 init_random_frames: 4000
 encoder_fit_frames: 4000

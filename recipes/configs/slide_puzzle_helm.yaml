@@ -8,6 +8,7 @@ model_kwargs:
   scale_s: 10.0
 ridge: 0.001
 frames_per_batch: 1000
+num_envs: 20
 bellman_iterations: 10
 init_random_frames: 4000
 encoder_fit_frames: 4000

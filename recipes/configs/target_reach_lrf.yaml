@@ -5,6 +5,7 @@ model: lrf
 model_kwargs: {num_maps: 16, filter_size: 5, pool_size: 3, pool_stride: 3}
 ridge: 0.01
 frames_per_batch: 1000
+num_envs: 1  # 20 envs took 1,000 more frames to threshold (recipes/README.md)
 bellman_iterations: 10
 init_random_frames: 2000
 encoder_fit_frames: 2000

@@ -10,7 +10,6 @@ from tests.objectives.test_lstsq_q import make_actor
 from torchrl_elm.objectives import LstsqQLoss
 
 
-
 def trajectories(num_envs=3, steps=7, obs_dim=4, done_at=((0, 2), (2, 5)), seed=0):
     """``(num_envs, steps)`` collector-style batch: s′ of step t is s of step t + 1 except after a done."""
     g = torch.Generator().manual_seed(seed)

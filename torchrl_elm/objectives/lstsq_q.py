@@ -388,7 +388,9 @@ class LstsqQLoss(LossModule):
                     head.reset_stats()
                     for c in chunks:
                         head.add_rows_(c.features, action=c.action)
-                for rounds in range(1, self.bellman_iterations + 1):
+                self.bellman_rounds = 0
+                while self.bellman_rounds < self.bellman_iterations:
+                    self.bellman_rounds += 1
                     previous = head.beta.clone()
                     head.reset_targets_()
                     for c in chunks:
@@ -396,7 +398,6 @@ class LstsqQLoss(LossModule):
                     self._solve_and_maybe_sync()
                     if self.bellman_tol is not None and self._converged(previous):
                         break
-                self.bellman_rounds = rounds
             else:
                 head.decay_stats_(self.decay)
                 for c in chunks:
