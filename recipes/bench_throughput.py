@@ -24,7 +24,7 @@ Part ``long``: the per-solve cost on real training data as the replay grows — 
 for ``--long-frames`` frames with every transition kept, with a fixed number of fitted-Q rounds
 and with ``bellman_tol``; the update seconds and rounds of each solve from the CSV logs.
 
-Writes ``--out`` (default ``results/bench_throughput.json``) and prints Markdown tables.
+Writes ``--out`` (default ``recipes/results/bench_throughput.json``, committed) and prints Markdown tables.
 """
 
 from __future__ import annotations
@@ -52,11 +52,13 @@ MEMORY_LIMIT = 8e9  # bytes of features (s and s′, float32) a solve configurat
 
 
 # ---------------------------------------------------------------------------------- loop part
-def _train_command(recipe: str, frames: int, num_envs: int | None, out: str) -> list[str]:
+def _train_command(recipe: str, frames: int, num_envs: int | None, out: str, code: Path = ROOT) -> list[str]:
+    """The recipe as ``code`` has it (a baseline runs its own config), with the bench's budget."""
     import yaml
 
-    config = yaml.safe_load((CONFIGS / f"{recipe}.yaml").read_text())
-    cmd = [sys.executable, "-m", "torchrl_elm", "train", "--config", str(CONFIGS / f"{recipe}.yaml"),
+    path = code / "recipes" / "configs" / f"{recipe}.yaml"
+    config = yaml.safe_load(path.read_text())
+    cmd = [sys.executable, "-m", "torchrl_elm", "train", "--config", str(path),
            "--out", out, "--set", f"frames={frames}", "--set", "stop_on_solve=false",
            "--set", f"eval_interval={10 * frames}", "--set", "progress=false", "--set", "logger=none",
            "--set", "threads=1"]
@@ -71,7 +73,7 @@ def run_loop(recipe: str, frames: int, num_envs: int | None, code: Path) -> dict
     """One training run of ``recipe`` by the checkout ``code``; its summary plus frames/s."""
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "PYTHONPATH": str(code), "OMP_NUM_THREADS": "1"}
-        proc = subprocess.run(_train_command(recipe, frames, num_envs, tmp), cwd=code, env=env,
+        proc = subprocess.run(_train_command(recipe, frames, num_envs, tmp, code), cwd=code, env=env,
                               capture_output=True, text=True)
         if proc.returncode:
             raise RuntimeError(f"{recipe} (num_envs={num_envs}, {code}) failed:\n{proc.stderr[-2000:]}")
@@ -238,7 +240,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--long-frames", type=int, default=100_000)
     parser.add_argument("--long-num-envs", type=int, default=8)
     parser.add_argument("--long-tol", type=float, default=1e-3)
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "bench_throughput.json")
+    parser.add_argument("--out", type=Path, default=ROOT / "recipes" / "results" / "bench_throughput.json")
     args = parser.parse_args(argv)
 
     result: dict[str, Any] = {"machine": machine_info(), "command": " ".join(sys.argv),

@@ -5,7 +5,7 @@ model: elm
 model_kwargs: {num_features: 1024}
 ridge: 0.001
 frames_per_batch: 1000
-num_envs: 20
+num_envs: 8  # 20 envs: same frames, but 1 of 5 seeds held out at 0.6 (recipes/README.md)
 bellman_iterations: 10
 init_random_frames: 4000
 encoder_fit_frames: 4000
