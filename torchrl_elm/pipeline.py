@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import partial
 
@@ -50,6 +52,17 @@ def env_reward_threshold(env_id: str) -> float | None:
         return None
 
 
+@contextmanager
+def _env_errors(cfg: TrainConfig) -> Iterator[None]:
+    """Turns Gymnasium's rejection of the env id or its kwargs into a ConfigError naming them."""
+    try:
+        yield
+    except gymnasium.error.Error as err:
+        raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {err}") from err
+    except TypeError as err:
+        raise ConfigError(f"bad env_kwargs {cfg.env_kwargs!r} for {cfg.env!r}: {err}") from err
+
+
 def _base_env(cfg: TrainConfig, num_envs: int = 1) -> EnvBase:
     """The Gymnasium env as a TorchRL env: one ``GymEnv``, or ``num_envs`` stepped together.
 
@@ -63,17 +76,13 @@ def _base_env(cfg: TrainConfig, num_envs: int = 1) -> EnvBase:
     if num_envs > 1 and cfg.from_pixels:
         return SerialEnv(num_envs, partial(_base_env, cfg))
     probe = _probe(cfg)
-    try:
+    with _env_errors(cfg):
         if num_envs > 1:
             vector = SyncVectorEnv([partial(gymnasium.make, cfg.env, **cfg.env_kwargs)] * num_envs,
                                    autoreset_mode=AutoresetMode.SAME_STEP)
             env = GymWrapper(vector)
         else:
             env = GymEnv(cfg.env, from_pixels=cfg.from_pixels, pixels_only=False, **cfg.env_kwargs)
-    except gymnasium.error.Error as err:
-        raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {err}") from err
-    except TypeError as err:
-        raise ConfigError(f"bad env_kwargs {cfg.env_kwargs!r} for {cfg.env!r}: {err}") from err
     if probe.reports_success:
         spec = {"is_success": Unbounded(env.batch_size, dtype=torch.bool)}
         env.set_info_dict_reader(default_info_dict_reader(["is_success"], spec=spec))
@@ -90,13 +99,8 @@ class _Probe:
 
 def _probe(cfg: TrainConfig) -> _Probe:
     """What one reset of a throwaway env tells: ``is_success`` in its info, an image observation."""
-    _import_project_envs(cfg.env)
-    try:
+    with _env_errors(cfg):
         probe = gymnasium.make(cfg.env, **cfg.env_kwargs)
-    except gymnasium.error.Error as err:
-        raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {err}") from err
-    except TypeError as err:
-        raise ConfigError(f"bad env_kwargs {cfg.env_kwargs!r} for {cfg.env!r}: {err}") from err
     try:
         _, info = probe.reset(seed=0)
         space = probe.observation_space
