@@ -10,12 +10,13 @@ import pytest
 from torchrl_elm.cli import main
 from torchrl_elm.plots import Curve, mean_band, plot_curves, plot_runs, read_run
 
-# 40 warm-up frames, then batches of 40 up to 160, an evaluation every 40: at 80, 120 and 160.
+# 40 warm-up frames, then batches of 40 up to 160, an evaluation every 40: at 40 (right after the
+# warm-up's solve), 80, 120 and 160.
 TINY = ["--set", "frames=160", "--set", "frames_per_batch=40", "--set", "init_random_frames=40",
         "--set", "encoder_fit_frames=40", "--set", "eval_interval=40", "--set", "eval_episodes=2",
         "--set", "bellman_iterations=2", "--set", "progress=false", "--model", "elm",
         "--set", "model_kwargs.num_features=16"]
-EVAL_FRAMES = [80, 120, 160]
+EVAL_FRAMES = [40, 80, 120, 160]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 

@@ -25,6 +25,26 @@ def test_there_is_a_recipe_per_thesis_experiment():
     for task in ("maze", "target_reach", "slide_puzzle", "object_sorting", "rock_paper_scissors"):
         assert {f"{task}_helm", f"{task}_lrf"} <= names, task
     assert {"maze_elm", "cartpole_elm", "object_sorting_chelm", "rock_paper_scissors_chelm"} <= names
+    assert {f"{task}_dqn" for task in _tasks()} <= names  # the baseline for every task
+
+
+def _task(path: Path) -> str:
+    return path.stem.rsplit("_", 1)[0]
+
+
+def _tasks() -> list[str]:
+    return sorted({_task(p) for p in CONFIGS})
+
+
+@pytest.mark.parametrize("task", _tasks())
+def test_every_model_of_a_task_meets_one_protocol(task):
+    """Same env settings, images, threshold and evaluation schedule for the ELM models and DQN (BENCHMARKS.md)."""
+    def protocol(cfg):
+        return (cfg.env, cfg.env_kwargs, cfg.from_pixels, cfg.image_size, cfg.grayscale, cfg.frame_stack,
+                cfg.threshold, cfg.eval_first, cfg.eval_interval, cfg.eval_episodes, cfg.stop_on_solve, cfg.stop_streak)
+
+    protocols = {p.stem: protocol(load_config(p)) for p in CONFIGS if _task(p) == task}
+    assert len(set(map(repr, protocols.values()))) == 1, protocols
 
 
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
@@ -36,7 +56,7 @@ def test_config_loads_and_names_env_and_model(path):
     assert cfg.model in MODELS
     assert path.stem.endswith("_" + cfg.model)
     assert cfg.stop_on_solve and cfg.stop_streak == 3  # one stopping protocol for every recipe
-    assert cfg.eval_interval <= 1000
+    assert cfg.eval_first == 250  # a geometric start: the schedule does not decide the result
     assert cfg.threads == 1
 
 
@@ -44,6 +64,8 @@ def test_config_loads_and_names_env_and_model(path):
     ("maze_helm", ["model_kwargs.hidden_sizes=[16]", "model_kwargs.num_features=32"]),
     ("rock_paper_scissors_lrf", ["model_kwargs.num_maps=2"]),
     ("cartpole_elm", ["model_kwargs.num_features=16"]),
+    ("maze_dqn", ["model_kwargs.channels=[4]", "model_kwargs.kernel_sizes=[3]", "model_kwargs.strides=[2]",
+                  "model_kwargs.hidden=[8]", "updates_per_batch=2", "batch_size=8"]),
 ])
 def test_tiny_run_writes_summary(tmp_path, name, model_kwargs):
     from torchrl_elm.train import train

@@ -7,25 +7,26 @@ import pytest
 from torchrl_elm.config import ConfigError, load_config
 from torchrl_elm.train import train
 
-# Every evaluation "solves" (returns are >= 0 > threshold), one evaluation per 40-frame batch.
+# Every evaluation "solves" (returns are >= 0 > threshold), one evaluation per 40-frame batch, the first
+# right after the warm-up's solve at 40 frames.
 TINY = ["env_kwargs.size=5", "image_size=16", "model_kwargs.num_features=32", "frames=400",
         "frames_per_batch=40", "init_random_frames=40", "encoder_fit_frames=40", "eval_interval=40",
         "eval_episodes=1", "bellman_iterations=1", "progress=false", "logger=none", "threshold=-1.0"]
 
 
-@pytest.mark.parametrize("streak, stop_frames", [(1, 80), (3, 160)])
+@pytest.mark.parametrize("streak, stop_frames", [(1, 40), (3, 120)])
 def test_stop_on_solve_waits_for_the_streak_but_times_the_first_pass(tmp_path, streak, stop_frames):
     cfg = load_config(env="torchrl_elm/Maze-v0", model="elm", out=str(tmp_path), stop_on_solve=True,
                       overrides=[*TINY, f"stop_streak={streak}"])
     summary = train(cfg)
     assert summary["frames"] == stop_frames
-    assert summary["solve_frames"] == 80  # the first evaluation at or above the threshold
+    assert summary["solve_frames"] == 40  # the first evaluation at or above the threshold
     assert summary["solve_seconds"] <= summary["train_seconds"]
 
 
 def test_without_stop_on_solve_the_whole_budget_runs(tmp_path):
     summary = train(load_config(env="torchrl_elm/Maze-v0", model="elm", out=str(tmp_path), overrides=TINY))
-    assert summary["frames"] == 400 and summary["solve_frames"] == 80
+    assert summary["frames"] == 400 and summary["solve_frames"] == 40
 
 
 def test_stop_streak_must_be_positive():

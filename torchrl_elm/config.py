@@ -46,9 +46,10 @@ class TrainConfig:
 
     model: str = "helm"
     """Feature extractor, a name in :data:`torchrl_elm.models.MODELS`: ``elm`` (random features),
-    ``helm``, ``lrf`` or ``chelm``."""
+    ``helm``, ``lrf`` or ``chelm``; or ``dqn``, the gradient-trained baseline (TorchRL's DQNLoss)."""
     model_kwargs: dict[str, Any] = field(default_factory=dict)
-    """Constructor arguments of the encoder (override the per-model defaults)."""
+    """Constructor arguments of the encoder, or of the DQN's network (``channels``, ``kernel_sizes``,
+    ``strides``, ``hidden``), overriding the per-model defaults."""
     standardize: bool = True
     """Standardise every input element (pixel or state entry) by the warm-up frames' mean and std."""
     encoder_fit_frames: int = 1000
@@ -74,6 +75,23 @@ class TrainConfig:
     solve_sample_size: int | None = None
     """Transitions sampled from the replay per solve; None uses the whole replay."""
 
+    lr: float = 5e-4
+    """Adam learning rate (``model: dqn``)."""
+    batch_size: int = 64
+    """Transitions sampled from the replay per gradient step (``model: dqn``)."""
+    updates_per_batch: int = 50
+    """Gradient steps after every collected batch of ``frames_per_batch`` frames (``model: dqn``)."""
+    target_update_interval: int = 250
+    """Gradient steps between two copies of the value network into its target (TorchRL's
+    ``HardUpdate``; ``model: dqn``)."""
+    target_tau: float | None = None
+    """Polyak rate of a soft target update after every gradient step instead (TorchRL's
+    ``SoftUpdate``; ``model: dqn``); None uses ``target_update_interval``."""
+    max_grad_norm: float | None = 10.0
+    """Gradient-norm clip of each step (``model: dqn``); None does not clip."""
+    td_loss: Literal["l2", "smooth_l1"] = "l2"
+    """DQNLoss's loss function (``model: dqn``)."""
+
     frames: int = 20_000
     """Total environment frames of training."""
     frames_per_batch: int = 500
@@ -95,6 +113,11 @@ class TrainConfig:
 
     eval_interval: int = 2000
     """Frames between greedy evaluations."""
+    eval_first: int | None = None
+    """First evaluation at this many frames, then at doubling counts up to ``eval_interval``, then
+    every ``eval_interval`` (a geometric start: 250 → 250, 500, 1000, 2000, 4000 … with an
+    interval of 2000); None evaluates every ``eval_interval`` from the start. Evaluations fall on
+    the first batch boundary at or after each point."""
     eval_episodes: int = 10
     """Greedy episodes per evaluation, on seeds disjoint from training."""
     threshold: float | None = None
@@ -193,7 +216,8 @@ def validate(cfg: TrainConfig) -> None:
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise ConfigError(f"model must be one of {list(MODELS)}, got {cfg.model!r}{hint}")
     positive = ("image_size", "frame_stack", "frames", "frames_per_batch", "num_envs", "buffer_size",
-                "eps_frames", "eval_interval", "eval_episodes", "bellman_iterations", "stop_streak")
+                "eps_frames", "eval_interval", "eval_episodes", "bellman_iterations", "stop_streak",
+                "batch_size", "updates_per_batch", "target_update_interval")
     for name in positive:
         if getattr(cfg, name) < 1:
             raise ConfigError(f"{name} must be >= 1, got {getattr(cfg, name)!r}")
@@ -224,6 +248,14 @@ def validate(cfg: TrainConfig) -> None:
         )
     if cfg.bellman_tol is not None and not 0 < cfg.bellman_tol < 1:
         raise ConfigError(f"bellman_tol must be in (0, 1), got {cfg.bellman_tol!r}")
+    if cfg.eval_first is not None and cfg.eval_first < 1:
+        raise ConfigError(f"eval_first must be >= 1 or None, got {cfg.eval_first!r}")
+    if cfg.lr <= 0:
+        raise ConfigError(f"lr must be > 0, got {cfg.lr!r}")
+    if cfg.target_tau is not None and not 0 < cfg.target_tau <= 1:
+        raise ConfigError(f"target_tau must be in (0, 1], got {cfg.target_tau!r}")
+    if cfg.max_grad_norm is not None and cfg.max_grad_norm <= 0:
+        raise ConfigError(f"max_grad_norm must be > 0 or None, got {cfg.max_grad_norm!r}")
     if cfg.solve_sample_size is not None and cfg.solve_sample_size < 1:
         raise ConfigError(f"solve_sample_size must be >= 1, got {cfg.solve_sample_size!r}")
 

@@ -27,6 +27,10 @@ from torchrl_elm.errors import NumericalFailure
 from torchrl_elm.modules import LstsqHead
 
 
+class Diverged(ArithmeticError):
+    """A learner's update produced non-finite numbers; the training loop turns it into a NumericalFailure."""
+
+
 def condition_estimate(head: LstsqHead, ridge: float) -> float:
     """The largest condition number over the head's regularised systems ``G/n + λI`` (inf if overflowed)."""
     gram = head.gram.double()

@@ -45,7 +45,7 @@ class TrainingFailed(RuntimeError):
 
 
 class NumericalFailure(TrainingFailed):
-    """The closed-form solve diverged or overflowed (the message names the setting to change)."""
+    """The closed-form solve (or DQN's loss) diverged or overflowed (the message names the setting to change)."""
 
 
 class TrainingInterrupted(Exception):
@@ -76,3 +76,8 @@ def resume_hint(err: TrainingFailed | TrainingInterrupted) -> str:
     kept = (f"checkpoint at {err.checkpoint_frames} frames kept" if err.checkpoint_frames is not None
             else "no checkpoint yet")
     return f"{kept}: continue with torchrl-elm train --resume {err.resume_dir}"
+
+
+def one_line(err: BaseException) -> str:
+    """``"Type: message"`` of ``err`` on one line (for messages that quote an underlying error)."""
+    return " ".join(f"{type(err).__name__}: {err}".split())

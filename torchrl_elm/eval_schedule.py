@@ -9,6 +9,10 @@ from dataclasses import dataclass
 class EvalSchedule:
     """Greedy evaluations every ``interval`` frames (and at the end of the budget).
 
+    With ``first``, the evaluations start on a geometric grid: ``first``, ``2·first``, ``4·first``
+    … while below ``interval``, then every multiple of ``interval`` (250, 500, 1000, 2000, 4000 …
+    for ``first=250, interval=2000``), so a fast learner is not held back by a coarse schedule.
+
     The first evaluation at or above ``threshold`` gives the time to threshold (frames and
     training seconds); a ``stop_on_solve`` run stops after ``stop_streak`` consecutive passes.
 
@@ -20,6 +24,13 @@ class EvalSchedule:
         (False, True)
         >>> schedule.solve_frames, schedule.solve_seconds
         (1000, 2.0)
+        >>> grid = EvalSchedule(interval=2000, total_frames=9000, first=250)
+        >>> points = []
+        >>> while grid.next_eval < 9000:
+        ...     points.append(grid.next_eval)
+        ...     _ = grid.record(grid.next_eval, seconds=0.0, score=0.0)
+        >>> points
+        [250, 500, 1000, 2000, 4000, 6000, 8000]
     """
 
     interval: int
@@ -27,13 +38,19 @@ class EvalSchedule:
     threshold: float | None = None
     stop_on_solve: bool = True
     stop_streak: int = 1
+    first: int | None = None
     next_eval: int = 0
     streak: int = 0
     solve_frames: int | None = None
     solve_seconds: float | None = None
 
     def __post_init__(self) -> None:
-        self.next_eval = self.next_eval or self.interval
+        self.next_eval = self.next_eval or self.first or self.interval
+
+    def _after(self, point: int) -> int:
+        if 2 * point < self.interval:
+            return 2 * point
+        return (point // self.interval + 1) * self.interval
 
     def due(self, frames: int) -> bool:
         """Whether an evaluation is due after ``frames`` frames."""
@@ -42,7 +59,7 @@ class EvalSchedule:
     def record(self, frames: int, *, seconds: float, score: float) -> bool:
         """Books an evaluation's mean return; returns whether the run should stop."""
         while self.next_eval <= frames:
-            self.next_eval += self.interval
+            self.next_eval = self._after(self.next_eval)
         solved = self.threshold is not None and score >= self.threshold
         self.streak = self.streak + 1 if solved else 0
         if solved and self.solve_frames is None:

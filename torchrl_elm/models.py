@@ -6,8 +6,10 @@ Adding an encoder is one :func:`register_model` call: its name becomes a valid `
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -18,11 +20,13 @@ from torchrl_elm.modules import (
     FeatureModule,
     HELMEncoder,
     LRFEncoder,
+    QNetwork,
     RandomFeatures,
 )
 
 Builder = Callable[..., FeatureModule]
-"""``builder(in_shape=..., seed=..., in_key=..., out_key=..., **kwargs)`` → a feature module."""
+"""``builder(in_shape=..., seed=..., in_key=..., out_key=..., **kwargs)`` → a feature module
+(``builder(in_shape=..., num_actions=..., seed=..., **kwargs)`` → a Q-network for a gradient model)."""
 
 
 @dataclass(frozen=True)
@@ -35,6 +39,8 @@ class ModelSpec:
         build: the constructor, called with the common keywords and the merged kwargs.
         defaults: constructor arguments that ``TrainConfig.model_kwargs`` overrides key by key.
         image_only: whether it needs ``(C, H, W)`` observations.
+        gradient: a value network trained by gradient descent (the DQN baseline): ``build`` then
+            takes ``num_actions`` and returns the Q-network, not a feature module.
     """
 
     name: str
@@ -42,6 +48,7 @@ class ModelSpec:
     build: Builder
     defaults: dict[str, Any] = field(default_factory=dict)
     image_only: bool = False
+    gradient: bool = False
 
 
 MODELS: dict[str, ModelSpec] = {}
@@ -53,7 +60,7 @@ def register_model(spec: ModelSpec) -> ModelSpec:
 
     Examples:
         >>> sorted(MODELS)
-        ['chelm', 'elm', 'helm', 'lrf']
+        ['chelm', 'dqn', 'elm', 'helm', 'lrf']
     """
     if spec.name in MODELS:
         raise ValueError(f"model {spec.name!r} is already registered")
@@ -75,6 +82,10 @@ def _build_chelm(*, trunk: Any = None, trunk_kwargs: dict[str, Any] | None = Non
         torch.manual_seed(kwargs["seed"])
         conv = ConvTrunk(in_channels=kwargs["in_shape"][0], **(trunk_kwargs or CHELM_TRUNK_DEFAULTS))
         return CHELMEncoder(trunk=conv, **kwargs)
+    if isinstance(trunk, (str, os.PathLike)) and Path(trunk).is_dir():  # a DQN run folder: its trained convs
+        from torchrl_elm.dqn_trunk import dqn_trunk
+
+        return CHELMEncoder(trunk=dqn_trunk(trunk, in_shape=kwargs["in_shape"]), **kwargs)
     # A weights file: its own saved architecture, unless the user spelled one out.
     return CHELMEncoder(trunk=trunk, trunk_kwargs=trunk_kwargs, **kwargs)
 
@@ -86,7 +97,12 @@ register_model(ModelSpec("helm", "H-ELM: stacked ELM sparse autoencoders + a ran
 register_model(ModelSpec("lrf", "LRF-ELM: random orthogonal conv filters + square-root pooling", LRFEncoder,
                          {"num_maps": 8, "filter_size": 5, "pool_size": 3, "pool_stride": 4}, image_only=True))
 register_model(ModelSpec(
-    "chelm", "CH-ELM: a frozen CNN trunk (random or pre-trained) + H-ELM", _build_chelm,
+    "chelm", "CH-ELM: a frozen CNN trunk (random, pre-trained, or a DQN run's) + H-ELM", _build_chelm,
     {"helm": {"hidden_sizes": (256,), "num_features": 1024}},
     image_only=True,
+))
+register_model(ModelSpec(
+    "dqn", "the baseline: TorchRL's DQNLoss on a CNN (images) or MLP (vectors), trained by Adam", QNetwork,
+    {"channels": (32, 64), "kernel_sizes": (5, 3), "strides": (2, 2), "hidden": (256,)},
+    gradient=True,
 ))

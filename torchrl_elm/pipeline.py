@@ -1,4 +1,5 @@
-"""Builds the TorchRL pieces of a run from a TrainConfig: env + transforms, encoder, actor, loss."""
+"""Builds the TorchRL pieces of a run from a TrainConfig: env + transforms, encoder (or the DQN's
+network), actor, loss."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import partial
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -30,10 +32,11 @@ from torchrl.envs import (
 )
 from torchrl.envs.libs.gym import default_info_dict_reader
 from torchrl.modules import EGreedyModule, QValueActor
+from torchrl.objectives import DQNLoss
 
 from torchrl_elm.config import ConfigError, TrainConfig
 from torchrl_elm.models import MODELS
-from torchrl_elm.modules import FeatureModule, LstsqHead, Standardized
+from torchrl_elm.modules import FeatureModule, LstsqHead, QNetwork, Standardized
 from torchrl_elm.objectives import LstsqQLoss
 from torchrl_elm.transforms import Resize
 
@@ -175,6 +178,10 @@ def make_eval_env(cfg: TrainConfig, seeds: list[int]) -> TransformedEnv:
 
 def make_encoder(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:
     """The configured feature module (``Standardized`` when ``cfg.standardize``), ``key`` → ``hidden``."""
+    trunk = cfg.model_kwargs.get("trunk")
+    if cfg.standardize and cfg.model == "chelm" and isinstance(trunk, str) and Path(trunk).is_dir():
+        raise ConfigError(f"model_kwargs.trunk={trunk!r} is a DQN run, whose convs read raw [0, 1] pixels: "
+                          "set standardize: false")
     encoder = _make_model(cfg, in_shape, key)
     return Standardized(encoder) if cfg.standardize else encoder
 
@@ -227,23 +234,39 @@ class Agent:
     obs_key: str
 
 
-def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent:
-    """Encoder → LstsqHead in a QValueActor, ε-greedy exploration and the closed-form loss."""
+@dataclass
+class DQNAgent:
+    """The pieces of the DQN baseline: the same actor, exploration and policies around a
+    gradient-trained :class:`~torchrl_elm.modules.QNetwork` and TorchRL's ``DQNLoss``."""
+
+    network: QNetwork
+    actor: QValueActor
+    exploration: EGreedyModule
+    greedy: TensorDictSequential
+    policy: TensorDictSequential
+    loss: DQNLoss
+    obs_key: str
+
+
+def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent | DQNAgent:
+    """Encoder → LstsqHead in a QValueActor, ε-greedy exploration and the closed-form loss
+    (for ``model: dqn``, the QNetwork in a QValueActor and TorchRL's ``DQNLoss``)."""
     key = observation_key(cfg, env)
     in_shape = tuple(env.observation_spec_unbatched[key].shape)
-    encoder = make_encoder(cfg, in_shape, key)
     action_spec = _discrete_action_spec(env)
+    num_actions = action_spec.shape[-1] if isinstance(action_spec, OneHot) else action_spec.n
+    spec = MODELS[cfg.model]
+    if spec.gradient:
+        return _make_dqn_agent(cfg, env, key, in_shape, action_spec, num_actions)
+    encoder = make_encoder(cfg, in_shape, key)
     head = LstsqHead(
         in_features=encoder.out_features,
-        out_features=action_spec.shape[-1] if isinstance(action_spec, OneHot) else action_spec.n,
+        out_features=num_actions,
         per_output=True,
         ridge=cfg.ridge,
         prior=cfg.prior,
     )
     actor = QValueActor(TensorDictSequential(encoder, head), spec=action_spec)
-    exploration = EGreedyModule(
-        spec=action_spec, eps_init=cfg.eps_start, eps_end=cfg.eps_end, annealing_num_steps=cfg.eps_frames
-    )
     loss = LstsqQLoss(
         actor,
         gamma=cfg.gamma,
@@ -253,6 +276,32 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent:
         bellman_tol=cfg.bellman_tol,
         decay=cfg.decay,
     )
+    exploration, greedy, policy = _policies(cfg, env, actor, loss, action_spec)
+    return Agent(encoder, head, actor, exploration, greedy, policy, loss, key)
+
+
+def _make_dqn_agent(cfg: TrainConfig, env: EnvBase, key: str, in_shape: tuple[int, ...],
+                    action_spec: OneHot | Categorical, num_actions: int) -> DQNAgent:
+    spec = MODELS[cfg.model]
+    try:
+        network = spec.build(in_shape=in_shape, num_actions=num_actions, seed=cfg.seed,
+                             **{**spec.defaults, **cfg.model_kwargs})
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"bad model_kwargs for model {cfg.model!r}: {err}") from err
+    actor = QValueActor(network, in_keys=[key], spec=action_spec)
+    loss = DQNLoss(actor, loss_function=cfg.td_loss, delay_value=True, double_dqn=cfg.double_dqn,
+                   action_space=action_spec)
+    loss.make_value_estimator(gamma=cfg.gamma)
+    exploration, greedy, policy = _policies(cfg, env, actor, loss, action_spec)
+    return DQNAgent(network, actor, exploration, greedy, policy, loss, key)
+
+
+def _policies(cfg: TrainConfig, env: EnvBase, actor: QValueActor, loss: torch.nn.Module,
+              action_spec: OneHot | Categorical) -> tuple[EGreedyModule, TensorDictSequential, TensorDictSequential]:
+    """ε-greedy exploration, the greedy policy and the exploring policy, on ``cfg.device``."""
+    exploration = EGreedyModule(
+        spec=action_spec, eps_init=cfg.eps_start, eps_end=cfg.eps_end, annealing_num_steps=cfg.eps_frames
+    )
     device = torch.device(cfg.device)
     for module in (actor, exploration, loss):
         module.to(device)
@@ -261,4 +310,4 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent:
         cast = [TensorDictModule(_CastAction(env.action_spec.dtype), in_keys=["action"], out_keys=["action"])]
     greedy = TensorDictSequential(actor, *cast)
     policy = TensorDictSequential(actor, exploration, *cast)
-    return Agent(encoder, head, actor, exploration, greedy, policy, loss, key)
+    return exploration, greedy, policy

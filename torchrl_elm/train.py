@@ -1,7 +1,9 @@
-"""The training loop: Collector → replay buffer → LstsqQLoss.solve_ → greedy evaluation.
+"""The training loop: Collector → replay buffer → the learner's update → greedy evaluation.
 
 Reads top to bottom like a CleanRL script, but every piece is a TorchRL object or a
-torchrl_elm module, built by :mod:`torchrl_elm.pipeline`. Everything that can reject the input
+torchrl_elm module, built by :mod:`torchrl_elm.pipeline`; the learner (:mod:`torchrl_elm.learners`)
+is the closed-form solve of the ELM models or the gradient steps of the DQN baseline, so both
+run the same collector, evaluation schedule, checkpoints and summary. Everything that can reject the input
 (config, output folder, logger, env, model) is checked before the run folder is touched. A run
 works in the staging folder of :mod:`torchrl_elm.run_folder`, checkpoints there every
 ``checkpoint_every`` solves and on SIGINT / SIGTERM (at a batch boundary), and replaces its
@@ -13,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
 import signal
 import time
 from pathlib import Path
@@ -21,17 +22,16 @@ from typing import Any
 
 import torch
 from torchrl.collectors import Collector
-from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
 
 from torchrl_elm.checkpoint import rng_state, set_rng_state
 from torchrl_elm.config import ConfigError, TrainConfig
-from torchrl_elm.divergence import numerical_failure
-from torchrl_elm.errors import TrainingFailed, TrainingInterrupted
+from torchrl_elm.divergence import Diverged
+from torchrl_elm.errors import TrainingFailed, TrainingInterrupted, one_line
 from torchrl_elm.eval_schedule import EvalSchedule
 from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate, final_eval_seeds
-from torchrl_elm.gram_replay import GramTrackedReplay
+from torchrl_elm.learners import Learner, make_learner, warmup_frames
 from torchrl_elm.loggers import check_logger, log_metrics, log_video, takes_video
-from torchrl_elm.pipeline import Agent, env_reward_threshold, make_agent, make_env, make_eval_env
+from torchrl_elm.pipeline import Agent, DQNAgent, env_reward_threshold, make_env, make_eval_env
 from torchrl_elm.recording import record_episode
 from torchrl_elm.resume_state import (
     collector_state,
@@ -63,62 +63,22 @@ def _check_budget(cfg: TrainConfig, warmup: int) -> None:
                           "(the warm-up frames or frames_per_batch)")
 
 
-def warmup_frames(cfg: TrainConfig) -> int:
-    """Random frames before the first solve: enough for the encoder fit, a multiple of ``num_envs``."""
-    frames = max(cfg.init_random_frames, cfg.encoder_fit_frames, 1)
-    return -(-frames // cfg.num_envs) * cfg.num_envs
-
-
-def _evaluate(agent: Agent, env, seeds: list[int]) -> EvalResult:
+def _evaluate(agent: Agent | DQNAgent, env, seeds: list[int]) -> EvalResult:
     return evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key)
 
 
-class _Replay:
-    """The feature replay: Gram-tracked for fitted-Q over the whole buffer, plain otherwise."""
-
-    def __init__(self, cfg: TrainConfig, agent: Agent) -> None:
-        self.cfg, self.loss = cfg, agent.loss
-        self.tracked = cfg.loss_mode == "fitted_q" and cfg.solve_sample_size is None
-        if self.tracked:
-            self.store = GramTrackedReplay(agent.loss, capacity=cfg.buffer_size)
-        else:
-            self.store = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer_size))
-
-    @property
-    def buffer(self) -> TensorDictReplayBuffer:
-        """The TorchRL buffer holding the transitions (a checkpoint saves and restores it)."""
-        return self.store.buffer if self.tracked else self.store
-
-    def extend(self, batch) -> None:
-        self.store.extend(batch)
-
-    def solve(self):
-        if self.tracked:
-            return self.loss.solve_(self.store.contents(), gram_kept=True)
-        n = self.cfg.solve_sample_size
-        return self.loss.solve_(self.store[:] if n is None or n >= len(self.store) else self.store.sample(n))
-
-
-def _encoded(agent: Agent, batch):
-    """``batch`` (``(num_envs, T)`` or ``(T,)``) with features cached, pixels dropped, flattened."""
-    agent.loss.cache_features_(batch)
-    return batch.exclude(agent.obs_key, ("next", agent.obs_key)).reshape(-1)
-
-
-def _one_line(err: BaseException) -> str:
-    return " ".join(f"{type(err).__name__}: {err}".split())
 
 
 class _Run:
     """One training run's state between the batches of its loop (what a checkpoint saves)."""
 
-    def __init__(self, cfg: TrainConfig, run: RunFolder, agent: Agent, env, eval_env, stop: StopRequest) -> None:
-        self.cfg, self.run, self.agent, self.env, self.eval_env, self.stop = cfg, run, agent, env, eval_env, stop
+    def __init__(self, cfg: TrainConfig, run: RunFolder, learner: Learner, env, eval_env, stop: StopRequest) -> None:
+        self.cfg, self.run, self.learner, self.env, self.eval_env, self.stop = cfg, run, learner, env, eval_env, stop
+        self.agent = learner.agent
         self.periodic_seeds = eval_seeds(cfg.seed, cfg.eval_episodes)
-        self.replay = _Replay(cfg, agent)
         self.schedule = EvalSchedule(interval=cfg.eval_interval, total_frames=cfg.frames,
                                      threshold=resolved_threshold(cfg), stop_on_solve=cfg.stop_on_solve,
-                                     stop_streak=cfg.stop_streak)
+                                     stop_streak=cfg.stop_streak, first=cfg.eval_first)
         self.clock, self.times = Stopwatch(), PhaseTimes()
         self.frames = self.batches = 0
         self.episode_returns: list[float] = []
@@ -139,7 +99,8 @@ class _Run:
                 self._warm_up()
             else:
                 self._restore(payload)
-            self._loop()
+            if payload is not None or not (self.schedule.due(self.frames) and self._evaluate_and_stop()):
+                self._loop()
             return self._finish()
         except (TrainingFailed, TrainingInterrupted):
             raise
@@ -147,7 +108,7 @@ class _Run:
             raise TrainingInterrupted(signal.SIGINT, checkpoint_frames=self.checkpoint_frames,
                                       resume_dir=self._resume_dir()) from None
         except Exception as err:
-            raise TrainingFailed(f"training failed at {self.frames} frames: {_one_line(err)}", frames=self.frames,
+            raise TrainingFailed(f"training failed at {self.frames} frames: {one_line(err)}", frames=self.frames,
                                  checkpoint_frames=self.checkpoint_frames, resume_dir=self._resume_dir()) from err
         finally:
             if self.collector is not None:
@@ -156,25 +117,29 @@ class _Run:
     def _resume_dir(self) -> str | None:
         return str(self.run.target) if self.run.resume_dir else None
 
-    def _warm_up(self) -> None:
-        """Uniform random frames, then the unsupervised encoder fit (no gradients), stored as features.
+    def _time_modules(self) -> None:
+        for phase, module in self.learner.timed_modules().items():  # their share, inside the phases
+            self.times.time_forward(module, phase)
 
-        The encoder is frozen from then on, so each transition is encoded once, as it is stored:
-        the replay holds features instead of pixels, and solves never re-run the encoder.
+    def _warm_up(self) -> None:
+        """Uniform random frames, the learner's warm-up on them (the ELM's encoder fit), the first update.
+
+        An evaluation due by then (``eval_first``) follows at once: a model is judged from its
+        first update on, and one that needs a longer warm-up pays for it.
         """
-        cfg, agent = self.cfg, self.agent
-        self.times.time_forward(agent.encoder, "encode")  # the encoder's share, inside the phases below
+        cfg = self.cfg
+        self._time_modules()
         self.clock.start()
         with self.times.phase("warm_up"):
             frames = warmup_frames(cfg)
             collector = Collector(self.env, None, frames_per_batch=frames, total_frames=frames)  # None: random
             batch = next(iter(collector))
             collector.shutdown()
-            obs = batch[agent.obs_key]
-            agent.encoder.fit_(obs.reshape(-1, *obs.shape[batch.ndim:]))
-            self._store(_encoded(agent, batch))
+            flat = self._guarded(self.learner.warm_up, batch)
             self.frames = batch.numel()
-            self._solve()
+            tic = time.perf_counter()
+            self._update()
+        self._log_update(flat, time.perf_counter() - tic)
         self.collector = self._collector(cfg.frames - self.frames)
 
     def _collector(self, total_frames: int) -> Collector:
@@ -196,25 +161,14 @@ class _Run:
                 if batch is None:
                     break
                 with self.times.phase("store"):
-                    flat = _encoded(agent, batch)
-                    self._store(flat)
+                    flat = self._guarded(self.learner.store, batch)
                 self.frames += flat.numel()
                 self.batches += 1
                 agent.exploration.step(flat.numel())
-                done = flat["next", "done"].squeeze(-1)
-                self.episode_returns += flat["next", "episode_reward"][done].squeeze(-1).tolist()
                 tic = time.perf_counter()
-                with self.times.phase("solve"):
-                    self._solve()
-                train_metrics = {f"train/{k}": v for k, v in self.metrics.items()}
-                train_metrics["train/epsilon"] = float(agent.exploration.eps)
-                train_metrics["time/update_seconds"] = time.perf_counter() - tic
-                train_metrics["time/train_seconds"] = self.clock.seconds
-                train_metrics["time/fps"] = self.frames / self.clock.seconds
-                if self.episode_returns:
-                    last = self.episode_returns[-10:]
-                    train_metrics["train/episode_return"] = sum(last) / len(last)
-                log_metrics(self.run.logger, train_metrics, self.frames)
+                with self.times.phase(self.learner.update_phase):
+                    self._update()
+                train_metrics = self._log_update(flat, time.perf_counter() - tic)
                 progress.update(flat.numel())
                 progress.set_postfix(ret=train_metrics.get("train/episode_return", float("nan")),
                                      eps=train_metrics["train/epsilon"])
@@ -224,6 +178,21 @@ class _Run:
                     self._checkpoint()
         finally:
             progress.close()
+
+    def _log_update(self, flat, update_seconds: float) -> dict[str, float]:
+        """Logs the update's metrics, ε, the clock and the finished episodes' returns at ``self.frames``."""
+        done = flat["next", "done"].squeeze(-1)
+        self.episode_returns += flat["next", "episode_reward"][done].squeeze(-1).tolist()
+        train_metrics = {f"train/{k}": v for k, v in self.metrics.items()}
+        train_metrics["train/epsilon"] = float(self.agent.exploration.eps)
+        train_metrics["time/update_seconds"] = update_seconds
+        train_metrics["time/train_seconds"] = self.clock.seconds
+        train_metrics["time/fps"] = self.frames / self.clock.seconds
+        if self.episode_returns:
+            last = self.episode_returns[-10:]
+            train_metrics["train/episode_return"] = sum(last) / len(last)
+        log_metrics(self.run.logger, train_metrics, self.frames)
+        return train_metrics
 
     def _evaluate_and_stop(self) -> bool:
         self.clock.pause()
@@ -273,25 +242,16 @@ class _Run:
         return summary
 
     # ------------------------------------------------------------------ numerics
-    def _store(self, flat) -> None:
+    def _guarded(self, step, *args):
+        """``step(*args)``, with a learner's :class:`Diverged` turned into the run's NumericalFailure."""
         try:
-            self.replay.extend(flat)
-        except ValueError as err:  # non-finite features: the encoder overflowed on these observations
-            raise self._numerical(f"the new transitions' features are not usable ({_one_line(err)})") from err
+            return step(*args)
+        except Diverged as err:
+            raise self.learner.failure(str(err), frames=self.frames, checkpoint_frames=self.checkpoint_frames,
+                                       resume_dir=self._resume_dir()) from err
 
-    def _solve(self) -> None:
-        try:
-            metrics = self.replay.solve()
-        except (ValueError, RuntimeError) as err:  # non-finite targets, a failed factorisation
-            raise self._numerical(f"the solve failed ({_one_line(err)})") from err
-        values = {k: float(v) for k, v in metrics.items()}
-        if not all(math.isfinite(v) for v in values.values()) or not torch.isfinite(self.agent.head.beta).all():
-            raise self._numerical("the fitted-Q iterations diverged (non-finite Q-values)")
-        self.metrics = values
-
-    def _numerical(self, cause: str):
-        return numerical_failure(cause, self.agent.head, self.cfg, frames=self.frames,
-                                 checkpoint_frames=self.checkpoint_frames, resume_dir=self._resume_dir())
+    def _update(self) -> None:
+        self.metrics = self._guarded(self.learner.update)
 
     # ------------------------------------------------------------------ checkpoints
     def _checkpoint(self) -> None:
@@ -303,17 +263,16 @@ class _Run:
         self.clock.start()
 
     def _payload(self, *, resume: bool) -> dict[str, Any]:
-        agent = self.agent
         payload: dict[str, Any] = {
             "config": self.cfg.to_dict(),
-            "loss": agent.loss.state_dict(),
-            "exploration": agent.exploration.state_dict(),
+            **self.learner.state_dict(),
             "frames": self.frames,
             "rng": rng_state(),
         }
         if resume:
             payload["resume"] = {
-                "replay": replay_state(self.replay.buffer),
+                "learner": self.learner.resume_state(),
+                "replay": replay_state(self.learner.buffer),
                 "collector": collector_state(self.collector, self.env),
                 "collector_total_frames": int(self.collector.total_frames),
                 "batches": self.batches,
@@ -326,18 +285,17 @@ class _Run:
         return payload
 
     def _restore(self, payload: dict[str, Any]) -> None:
-        agent = self.agent
-        agent.loss.load_state_dict(payload["loss"])
-        agent.exploration.load_state_dict(payload["exploration"])
+        self.learner.load_state_dict(payload)
         state = payload["resume"]
-        restore_replay(self.replay.buffer, state["replay"])  # the Gram came with the loss's state
+        self.learner.load_resume_state(state.get("learner", {}))
+        restore_replay(self.learner.buffer, state["replay"])
         self.frames, self.batches = int(payload["frames"]), int(state["batches"])
         self.episode_returns = state["episode_returns"].tolist()
         self.metrics = dict(state["metrics"])
         self.schedule = EvalSchedule(**state["schedule"])
         self.clock.elapsed = float(state["train_seconds"])
         self.times = PhaseTimes(state["seconds"])
-        self.times.time_forward(agent.encoder, "encode")
+        self._time_modules()
         self.collector = self._collector(int(state["collector_total_frames"]))
         restore_collector(self.collector, self.env, state["collector"])
         set_rng_state(payload["rng"])  # last: building the pieces above drew random numbers
@@ -375,11 +333,11 @@ def train(cfg: TrainConfig, *, resume: bool = False) -> dict[str, Any]:
         torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
     env = make_env(cfg, seed=cfg.seed, num_envs=cfg.num_envs)
-    agent = make_agent(cfg, env)
+    learner = make_learner(cfg, env)
     eval_env = make_eval_env(cfg, eval_seeds(cfg.seed, cfg.eval_episodes))
     try:
         with folder.open(cfg, resume=resume) as run, stop_requests() as stop:  # after everything that can reject
-            return _Run(cfg, run, agent, env, eval_env, stop).execute()
+            return _Run(cfg, run, learner, env, eval_env, stop).execute()
     finally:
         env.close()
         eval_env.close()

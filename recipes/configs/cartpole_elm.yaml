@@ -10,7 +10,8 @@ num_envs: 1  # 2 or 10 envs took 3,000 more frames to threshold (recipes/README.
 init_random_frames: 500
 encoder_fit_frames: 500
 eps_frames: 5000
-eval_interval: 1000
+eval_interval: 5000
+eval_first: 250  # geometric start, the same for every model of the task (BENCHMARKS.md)
 eval_episodes: 10
 threshold: 475.0
 stop_on_solve: true

@@ -16,6 +16,7 @@ bellman_iterations: 1
 init_random_frames: 4000
 encoder_fit_frames: 4000
 eval_interval: 1000
+eval_first: 250  # geometric start, the same for every model of the task (BENCHMARKS.md)
 eval_episodes: 20
 stop_on_solve: true
 stop_streak: 3

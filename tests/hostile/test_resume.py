@@ -14,7 +14,8 @@ from torchrl_elm.errors import TrainingFailed, TrainingInterrupted
 from torchrl_elm.train import resume, train
 
 TINY = ["progress=false", "frames=200", "frames_per_batch=40", "init_random_frames=40", "encoder_fit_frames=40",
-        "eval_interval=80", "eval_episodes=2", "bellman_iterations=2", "model_kwargs.num_features=16"]
+        "eval_interval=80", "eval_episodes=2", "bellman_iterations=2"]
+ELM_FEATURES = ["model_kwargs.num_features=16"]
 MAZE = ["env_kwargs.size=5", "image_size=16"]
 
 SCENARIOS = {
@@ -24,16 +25,24 @@ SCENARIOS = {
     "cartpole, online solves on samples of a wrapped ring buffer": (
         "CartPole-v1", "elm", ["loss_mode=online", "solve_sample_size=16", "buffer_size=60"]),
     "cartpole, 3 stacked frames": ("CartPole-v1", "elm", ["frame_stack=3", "eps_frames=100"]),
+    "cartpole, DQN: Adam's moments and the hard target updater's count": (
+        "CartPole-v1", "dqn", ["batch_size=16", "updates_per_batch=3", "target_update_interval=4",
+                               "model_kwargs.hidden=[16]"]),
+    "maze, DQN's CNN on 2 envs stepped together, soft target updates": (
+        "torchrl_elm/Maze-v0", "dqn", [*MAZE, "num_envs=2", "batch_size=8", "updates_per_batch=2", "target_tau=0.1",
+                                       "model_kwargs.channels=[4]", "model_kwargs.kernel_sizes=[3]",
+                                       "model_kwargs.strides=[2]", "model_kwargs.hidden=[8]"]),
 }
 
 
 def _cfg(env, model, extra, out, **values):
-    return load_config(env=env, model=model, out=str(out), overrides=[*TINY, *extra], **values)
+    features = [] if model == "dqn" else ELM_FEATURES
+    return load_config(env=env, model=model, out=str(out), overrides=[*TINY, *features, *extra], **values)
 
 
 def _stop_after_solve(monkeypatch, n: int, how: str) -> None:
     """Stops the run after its n-th solve: a SIGINT request, or an exception (a crash)."""
-    real = training._Run._solve
+    real = training._Run._update
     calls = {"n": 0}
 
     def solve(self):
@@ -45,7 +54,7 @@ def _stop_after_solve(monkeypatch, n: int, how: str) -> None:
             else:
                 raise RuntimeError("power cut")
 
-    monkeypatch.setattr(training._Run, "_solve", solve)
+    monkeypatch.setattr(training._Run, "_update", solve)
 
 
 @pytest.mark.parametrize("name", list(SCENARIOS))
@@ -128,4 +137,4 @@ def test_a_resumed_tensorboard_run_purges_the_events_after_its_checkpoint(tmp_pa
         with pytest.raises(TrainingFailed):
             train(_cfg("CartPole-v1", "elm", ["logger=tensorboard"], tmp_path / "run", checkpoint_every=2))
     resume(tmp_path / "run")
-    assert scalars("run") == scalars("ref") and [step for step, _ in scalars("ref")] == [80, 120, 160, 200]
+    assert scalars("run") == scalars("ref") and [step for step, _ in scalars("ref")] == [40, 80, 120, 160, 200]

@@ -9,6 +9,7 @@ from torchrl_elm.modules.helm import HELMEncoder
 from torchrl_elm.modules.lrf import LRFEncoder
 from torchrl_elm.modules.lstsq_head import LstsqHead
 from torchrl_elm.modules.normal_equations import NormalEquations
+from torchrl_elm.modules.q_network import QNetwork
 from torchrl_elm.modules.random_features import RandomFeatures
 from torchrl_elm.modules.standardize import Standardized
 
@@ -20,6 +21,7 @@ __all__ = [
     "LRFEncoder",
     "LstsqHead",
     "NormalEquations",
+    "QNetwork",
     "RandomFeatures",
     "Standardized",
     "pretrain_conv_trunk",

@@ -1,0 +1,25 @@
+# DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
+# settings, image size and evaluation protocol as this task's ELM recipes. The settings are the
+# sweep's pick (recipes/results/dqn_sweep/), see recipes/README.md.
+env: torchrl_elm/ObjectSorting-v0
+env_kwargs: {n_classes: 4, sort_by: color}
+image_size: 32
+model: dqn
+model_kwargs: {channels: [32, 64], kernel_sizes: [5, 3], strides: [2, 2], hidden: [256]}
+double_dqn: true
+lr: 0.0005
+batch_size: 64
+frames_per_batch: 200
+updates_per_batch: 50
+target_update_interval: 250
+max_grad_norm: 10.0
+init_random_frames: 2000
+buffer_size: 50000
+eval_first: 250
+eval_interval: 1000
+eval_episodes: 20
+stop_on_solve: true
+stop_streak: 3
+gamma: 0.0
+eps_frames: 3000
+frames: 30000

@@ -1,0 +1,110 @@
+"""ELM Q-learning's learner: the encoder fitted once on the warm-up frames, β solved after every batch."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import torch
+from tensordict import TensorDictBase
+from torch import nn
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.envs import EnvBase
+
+from torchrl_elm.config import TrainConfig
+from torchrl_elm.divergence import Diverged, numerical_failure
+from torchrl_elm.errors import NumericalFailure, one_line
+from torchrl_elm.gram_replay import GramTrackedReplay
+from torchrl_elm.pipeline import Agent, make_agent
+
+
+class ClosedFormLearner:
+    """The encoder is fitted (no gradients) on the warm-up frames and frozen; ``update`` solves β.
+
+    Each transition is encoded once, as it is stored: the replay holds features instead of
+    pixels, and solves never re-run the encoder. Fitted-Q over the whole replay keeps the Gram
+    matrix in step with the buffer (:class:`~torchrl_elm.gram_replay.GramTrackedReplay`);
+    otherwise the buffer is a plain TorchRL one and every solve reads it (or a sample of it).
+
+    Examples:
+        >>> from torchrl_elm.config import load_config
+        >>> from torchrl_elm.pipeline import make_env
+        >>> cfg = load_config(env="CartPole-v1", model="elm", model_kwargs={"num_features": 16})
+        >>> env = make_env(cfg, seed=0)
+        >>> learner = ClosedFormLearner(cfg, env)
+        >>> learner.warm_up(env.rollout(50))
+        >>> sorted(learner.update())[:2]
+        ['bellman_rounds', 'td_error_rmse']
+    """
+
+    update_phase = "solve"
+    """The name of ``update``'s share in ``summary.json``'s ``seconds``."""
+
+    def __init__(self, cfg: TrainConfig, env: EnvBase) -> None:
+        self.cfg = cfg
+        self.agent: Agent = make_agent(cfg, env)
+        self.tracked = cfg.loss_mode == "fitted_q" and cfg.solve_sample_size is None
+        if self.tracked:
+            self._store = GramTrackedReplay(self.agent.loss, capacity=cfg.buffer_size)
+        else:
+            self._store = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer_size))
+
+    @property
+    def buffer(self) -> TensorDictReplayBuffer:
+        """The TorchRL buffer holding the transitions (a checkpoint saves and restores it)."""
+        return self._store.buffer if self.tracked else self._store
+
+    def timed_modules(self) -> dict[str, nn.Module]:
+        """Modules whose forward time is reported apart (``seconds.encode``)."""
+        return {"encode": self.agent.encoder}
+
+    def warm_up(self, batch: TensorDictBase) -> TensorDictBase:
+        """Fits the encoder on the random frames' observations, then stores them as features."""
+        obs = batch[self.agent.obs_key]
+        self.agent.encoder.fit_(obs.reshape(-1, *obs.shape[batch.ndim:]))
+        return self.store(batch)
+
+    def store(self, batch: TensorDictBase) -> TensorDictBase:
+        """Encodes ``batch`` (``(num_envs, T)`` or ``(T,)``) once and adds it, flat, to the replay."""
+        agent = self.agent
+        agent.loss.cache_features_(batch)
+        flat = batch.exclude(agent.obs_key, ("next", agent.obs_key)).reshape(-1)
+        try:
+            self._store.extend(flat)
+        except ValueError as err:  # non-finite features: the encoder overflowed on these observations
+            raise Diverged(f"the new transitions' features are not usable ({one_line(err)})") from err
+        return flat
+
+    def update(self) -> dict[str, float]:
+        """One solve (fitted-Q rounds over the replay); its metrics."""
+        try:
+            if self.tracked:
+                metrics = self.agent.loss.solve_(self._store.contents(), gram_kept=True)
+            else:
+                n, store = self.cfg.solve_sample_size, self._store
+                metrics = self.agent.loss.solve_(store[:] if n is None or n >= len(store) else store.sample(n))
+        except (ValueError, RuntimeError) as err:  # non-finite targets, a failed factorisation
+            raise Diverged(f"the solve failed ({one_line(err)})") from err
+        values = {k: float(v) for k, v in metrics.items()}
+        if not all(math.isfinite(v) for v in values.values()) or not torch.isfinite(self.agent.head.beta).all():
+            raise Diverged("the fitted-Q iterations diverged (non-finite Q-values)")
+        return values
+
+    def failure(self, cause: str, **where: Any) -> NumericalFailure:
+        """The NumericalFailure of a :class:`Diverged` ``cause``, with the conditioning and the settings to change."""
+        return numerical_failure(cause, self.agent.head, self.cfg, **where)
+
+    def state_dict(self) -> dict[str, Any]:
+        """β, target β, statistics, encoder buffers and ε: what evaluating the agent needs."""
+        return {"loss": self.agent.loss.state_dict(), "exploration": self.agent.exploration.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.agent.loss.load_state_dict(state["loss"])
+        self.agent.exploration.load_state_dict(state["exploration"])
+
+    def resume_state(self) -> dict[str, Any]:
+        """Nothing besides :meth:`state_dict` and the buffer: the Gram comes with the loss's state."""
+        return {}
+
+    def load_resume_state(self, state: dict[str, Any]) -> None:
+        pass
