@@ -17,6 +17,13 @@ from torchrl_elm.models import MODELS
 from torchrl_elm.safe_yaml import MAX_BYTES, load_yaml
 
 LoggerName = Literal["csv", "tensorboard", "wandb", "none"]
+PresetName = Literal["none", "atari"]
+PRESETS: dict[str, dict[str, Any]] = {
+    "none": {},
+    "atari": {"grayscale": True, "image_size": 84, "frame_stack": 4},
+}
+"""Config values a ``preset`` sets in :func:`load_config` unless the file, a flag or ``--set`` gives
+them (the atari preset's env-side steps are in :mod:`torchrl_elm.atari`)."""
 
 
 class ConfigError(ValueError):
@@ -31,6 +38,13 @@ class TrainConfig:
     """Gymnasium id (``module:EnvId`` works too); ids of this project's ``envs`` need no prefix."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Keyword arguments of ``gymnasium.make`` (difficulty knobs)."""
+    env_wrappers: list[Any] = field(default_factory=list)
+    """Gymnasium wrappers applied in order to the made env: import paths (``module.path:Class`` or
+    ``module.path.Class``, a ``gymnasium.Wrapper`` or a callable env -> env), or
+    ``{"wrapper": path, "kwargs": {...}}``."""
+    preset: PresetName = "none"
+    """``atari``: TorchRL's DQN Atari preprocessing (no-op reset, frame skip 4, reward sign,
+    end-of-life bootstrapping; grayscale 84 × 84 images, 4 stacked frames unless set otherwise)."""
     from_pixels: bool = False
     """Observe ``env.render()`` instead of the env's own observation (for vector-state envs)."""
     obs_key: str | None = None
@@ -112,6 +126,14 @@ class TrainConfig:
     """Device of the encoder, head and solve."""
     logger: LoggerName = "csv"
     """TorchRL logger backend."""
+    wandb_project: str | None = None
+    """W&B project; None uses ``WANDB_PROJECT`` or ``torchrl_elm``."""
+    wandb_entity: str | None = None
+    """W&B entity (user or team); None uses W&B's default for the logged-in user."""
+    wandb_group: str | None = None
+    """W&B run group (e.g. one per experiment, its seeds inside)."""
+    tags: list[str] = field(default_factory=list)
+    """W&B run tags."""
     out: str | None = None
     """Output folder; None uses ``runs/<env>-<model>-s<seed>``."""
     progress: bool = True
@@ -174,6 +196,10 @@ def _check_type(name: str, value: Any, hint: Any) -> Any:
         if not isinstance(value, str):
             raise ConfigError(f"{name} must be a string, got {value!r}")
         return value
+    if origin is list:
+        if not isinstance(value, list):
+            raise ConfigError(f"{name} must be a list, got {value!r}")
+        return [_check_type(f"{name}[{i}]", item, args[0]) for i, item in enumerate(value)] if args else value
     if origin is dict:
         if not isinstance(value, dict):
             raise ConfigError(f"{name} must be a mapping, got {value!r}")
@@ -226,6 +252,22 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"bellman_tol must be in (0, 1), got {cfg.bellman_tol!r}")
     if cfg.solve_sample_size is not None and cfg.solve_sample_size < 1:
         raise ConfigError(f"solve_sample_size must be >= 1, got {cfg.solve_sample_size!r}")
+    for i, entry in enumerate(cfg.env_wrappers):
+        _check_wrapper_entry(f"env_wrappers[{i}]", entry)
+
+
+def _check_wrapper_entry(name: str, entry: Any) -> None:
+    """An ``env_wrappers`` entry is an import path or ``{"wrapper": path, "kwargs": {...}}``."""
+    if isinstance(entry, str):
+        return
+    if not isinstance(entry, dict) or not isinstance(entry.get("wrapper"), str):
+        raise ConfigError(f"{name} must be an import path or {{'wrapper': 'module:Class', 'kwargs': {{...}}}}, "
+                          f"got {entry!r}")
+    extra = set(entry) - {"wrapper", "kwargs"}
+    if extra:
+        raise ConfigError(f"{name} has unknown keys {sorted(extra)}; expected 'wrapper' and 'kwargs'")
+    if not isinstance(entry.get("kwargs", {}), dict):
+        raise ConfigError(f"{name}.kwargs must be a mapping, got {entry['kwargs']!r}")
 
 
 def _unknown_key(key: Any) -> ConfigError:
@@ -288,7 +330,9 @@ def load_config(
     for key in data:
         if key not in _fields():
             raise _unknown_key(key)
-    return TrainConfig(**data)
+    preset = data.get("preset")
+    defaults = PRESETS.get(preset, {}) if isinstance(preset, str) else {}  # a bad preset fails in validate
+    return TrainConfig(**{**defaults, **data})
 
 
 def _problem(err: yaml.YAMLError) -> str:

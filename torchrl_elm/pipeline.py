@@ -11,15 +11,13 @@ import gymnasium
 import numpy as np
 import torch
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
-from tensordict.nn import TensorDictModule, TensorDictSequential
-from torchrl.data import Categorical, MultiOneHot, OneHot, Unbounded
+from tensordict.nn import TensorDictSequential
+from torchrl.data import Categorical, OneHot, Unbounded
 from torchrl.envs import (
-    ActionDiscretizer,
     CatFrames,
     Compose,
     EnvBase,
     GrayScale,
-    GymEnv,
     GymWrapper,
     RenameTransform,
     RewardSum,
@@ -31,7 +29,10 @@ from torchrl.envs import (
 from torchrl.envs.libs.gym import default_info_dict_reader
 from torchrl.modules import EGreedyModule, QValueActor
 
+from torchrl_elm.action_product import ProductActionDiscretizer, joint_action_count
+from torchrl_elm.atari import END_OF_LIFE
 from torchrl_elm.config import ConfigError, TrainConfig
+from torchrl_elm.env_wrappers import make_gym_env
 from torchrl_elm.models import MODELS
 from torchrl_elm.modules import FeatureModule, LstsqHead, Standardized
 from torchrl_elm.objectives import LstsqQLoss
@@ -57,6 +58,9 @@ def _env_errors(cfg: TrainConfig) -> Iterator[None]:
     """Turns Gymnasium's rejection of the env id or its kwargs into a ConfigError naming them."""
     try:
         yield
+    except (gymnasium.error.NameNotFound, gymnasium.error.NamespaceNotFound) as err:
+        raise ConfigError(f"unknown env id {cfg.env!r}: {str(err).rstrip('.')}; an env registered by a package is made as "
+                          "'module:EnvId' (Gymnasium imports module first), e.g. 'ale_py:ALE/Pong-v5'") from err
     except gymnasium.error.Error as err:
         raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {err}") from err
     except TypeError as err:
@@ -64,7 +68,8 @@ def _env_errors(cfg: TrainConfig) -> Iterator[None]:
 
 
 def _base_env(cfg: TrainConfig, num_envs: int = 1) -> EnvBase:
-    """The Gymnasium env as a TorchRL env: one ``GymEnv``, or ``num_envs`` stepped together.
+    """The Gymnasium env (:func:`~torchrl_elm.env_wrappers.make_gym_env`: made, preset, wrapped) as
+    a TorchRL env: one ``GymWrapper``, or ``num_envs`` stepped together.
 
     Several envs are one Gymnasium ``SyncVectorEnv`` (same-step auto-reset, so the terminal
     observation of an episode is kept) behind one ``GymWrapper``: the transforms, the policy and
@@ -78,14 +83,19 @@ def _base_env(cfg: TrainConfig, num_envs: int = 1) -> EnvBase:
     probe = _probe(cfg)
     with _env_errors(cfg):
         if num_envs > 1:
-            vector = SyncVectorEnv([partial(gymnasium.make, cfg.env, **cfg.env_kwargs)] * num_envs,
-                                   autoreset_mode=AutoresetMode.SAME_STEP)
+            vector = SyncVectorEnv([lambda: make_gym_env(cfg)[0]] * num_envs, autoreset_mode=AutoresetMode.SAME_STEP)
             env = GymWrapper(vector)
         else:
-            env = GymEnv(cfg.env, from_pixels=cfg.from_pixels, pixels_only=False, **cfg.env_kwargs)
+            gym_env, rendered = make_gym_env(cfg)
+            # an env observed through its render() alone already holds the frame as its observation
+            env = GymWrapper(gym_env, from_pixels=cfg.from_pixels and not rendered, pixels_only=False)
+    info_specs = {}
     if probe.reports_success:
-        spec = {"is_success": Unbounded(env.batch_size, dtype=torch.bool)}
-        env.set_info_dict_reader(default_info_dict_reader(["is_success"], spec=spec))
+        info_specs["is_success"] = Unbounded(env.batch_size, dtype=torch.bool)
+    if cfg.preset == "atari":  # the loss bootstraps on it (see make_agent)
+        info_specs[END_OF_LIFE] = Unbounded((*env.batch_size, 1), dtype=torch.bool)
+    if info_specs:
+        env.set_info_dict_reader(default_info_dict_reader(list(info_specs), spec=info_specs))
     if num_envs > 1 and probe.image_observation:
         env.append_transform(RenameTransform(["observation"], ["pixels"]))  # GymWrapper made it a TransformedEnv
     return env
@@ -94,13 +104,13 @@ def _base_env(cfg: TrainConfig, num_envs: int = 1) -> EnvBase:
 @dataclass
 class _Probe:
     reports_success: bool
-    image_observation: bool  # an RGB uint8 Box that TorchRL's GymEnv names ``pixels``
+    image_observation: bool  # an RGB uint8 Box that TorchRL's GymWrapper names ``pixels``
 
 
 def _probe(cfg: TrainConfig) -> _Probe:
     """What one reset of a throwaway env tells: ``is_success`` in its info, an image observation."""
     with _env_errors(cfg):
-        probe = gymnasium.make(cfg.env, **cfg.env_kwargs)
+        probe, _ = make_gym_env(cfg)
     try:
         _, info = probe.reset(seed=0)
         space = probe.observation_space
@@ -125,7 +135,10 @@ def observation_key(cfg: TrainConfig, env: EnvBase) -> str:
 
 
 def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1) -> TransformedEnv:
-    """GymEnv + TorchRL transforms (images: ToTensorImage, GrayScale, Resize, CatFrames).
+    """GymWrapper + TorchRL transforms (images: ToTensorImage, GrayScale, Resize, CatFrames).
+
+    A continuous ``Box`` action of any dimension becomes one discrete action set, the product of
+    ``cfg.discretize`` bins per dimension (:class:`~torchrl_elm.action_product.ProductActionDiscretizer`).
 
     With ``num_envs > 1`` the env is batched (see :func:`_base_env`); ``env.set_seed(seed)``
     then seeds its envs with ``seed, seed + 1, …`` (Gymnasium's vector-env convention), so
@@ -151,12 +164,8 @@ def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1) -> TransformedEn
                 f"{cfg.env!r} has a continuous action space ({type(action_spec).__name__}); "
                 "set discretize=N bins per dimension"
             )
-        if action_spec.shape != (1,):
-            raise ConfigError(
-                f"discretize supports 1-dimensional continuous actions; {cfg.env!r} has action shape "
-                f"{tuple(action_spec.shape)}"
-            )
-        transforms.append(ActionDiscretizer(num_intervals=cfg.discretize, categorical=False))
+        joint_action_count(cfg.discretize, tuple(action_spec.shape))
+        transforms.append(ProductActionDiscretizer(num_intervals=cfg.discretize))
     transforms += [StepCounter(), RewardSum()]
     env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)  # no nested TransformedEnv
     env.append_transform(Compose(*transforms))
@@ -190,25 +199,6 @@ def _make_model(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> Featur
         raise ConfigError(f"bad model_kwargs for model {cfg.model!r}: {err}") from err
 
 
-def _discrete_action_spec(env: EnvBase) -> OneHot | Categorical:
-    """The env's action spec as OneHot/Categorical (a 1-d discretized action is one one-hot)."""
-    spec = env.action_spec_unbatched
-    if isinstance(spec, MultiOneHot) and len(spec.nvec) == 1:
-        return OneHot(int(spec.nvec[0]), dtype=spec.dtype, device=spec.device)
-    return spec
-
-
-class _CastAction(torch.nn.Module):
-    """Casts the one-hot action to the env's dtype (ActionDiscretizer indexes with a bool mask)."""
-
-    def __init__(self, dtype: torch.dtype) -> None:
-        super().__init__()
-        self.dtype = dtype
-
-    def forward(self, action: torch.Tensor) -> torch.Tensor:
-        return action.to(self.dtype)
-
-
 @dataclass
 class Agent:
     """The pieces of an ELM Q-learning agent.
@@ -232,7 +222,7 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent:
     key = observation_key(cfg, env)
     in_shape = tuple(env.observation_spec_unbatched[key].shape)
     encoder = make_encoder(cfg, in_shape, key)
-    action_spec = _discrete_action_spec(env)
+    action_spec = env.action_spec_unbatched
     head = LstsqHead(
         in_features=encoder.out_features,
         out_features=action_spec.shape[-1] if isinstance(action_spec, OneHot) else action_spec.n,
@@ -253,12 +243,11 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent:
         bellman_tol=cfg.bellman_tol,
         decay=cfg.decay,
     )
+    if cfg.preset == "atari":  # a lost life ends the bootstrap, not the episode (TorchRL's DQN Atari)
+        loss.set_keys(terminated=END_OF_LIFE)
     device = torch.device(cfg.device)
     for module in (actor, exploration, loss):
         module.to(device)
-    cast = []
-    if isinstance(env.action_spec, MultiOneHot):  # QValueModule emits int64 one-hots
-        cast = [TensorDictModule(_CastAction(env.action_spec.dtype), in_keys=["action"], out_keys=["action"])]
-    greedy = TensorDictSequential(actor, *cast)
-    policy = TensorDictSequential(actor, exploration, *cast)
+    greedy = TensorDictSequential(actor)
+    policy = TensorDictSequential(actor, exploration)
     return Agent(encoder, head, actor, exploration, greedy, policy, loss, key)
