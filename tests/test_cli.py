@@ -156,3 +156,47 @@ def test_chelm_loads_a_saved_trunk_with_its_own_architecture(tmp_path):
             "--set", "env_kwargs.size=5", "--set", "image_size=16", "--set", f"model_kwargs.trunk={path}",
             *TINY, *TINY_MODELS["chelm"]]
     assert main(argv) == 0
+
+
+def test_train_help_lists_every_config_field_with_its_docstring_and_default(capsys):
+    import dataclasses
+
+    from torchrl_elm.config import TrainConfig
+    from torchrl_elm.config_docs import field_docs
+
+    with pytest.raises(SystemExit) as info:
+        main(["train", "--help"])
+    assert info.value.code == 0
+    text = capsys.readouterr().out
+    flat = " ".join(text.split())
+    docs = field_docs()
+    assert set(docs) == {f.name for f in dataclasses.fields(TrainConfig)}, "every field has a docstring"
+    for f in dataclasses.fields(TrainConfig):
+        assert f"\n  {f.name}: " in text
+        assert " ".join(docs[f.name].replace("``", "").split()[:6]) in flat, f.name
+    assert "  ridge: float = 0.001\n" in text and "  preset: 'none' | 'atari' = 'none'\n" in text
+    assert "  tags: list[str] = []\n" in text and "--wandb-project" in text and "--set KEY=VALUE" in text
+
+
+def test_preset_and_wandb_flags_reach_the_config():
+    from torchrl_elm.cli import _config, _parser
+
+    args = _parser().parse_args(["train", "--preset", "atari", "--wandb-project", "p", "--wandb-entity", "e",
+                                 "--wandb-group", "g", "--tags", "a", "b", "--set", "image_size=64"])
+    cfg = _config(args)
+    assert (cfg.preset, cfg.image_size, cfg.frame_stack) == ("atari", 64, 4)
+    assert (cfg.wandb_project, cfg.wandb_entity, cfg.wandb_group, cfg.tags) == ("p", "e", "g", ["a", "b"])
+
+
+def test_a_tags_value_that_is_not_a_list_of_strings_is_rejected(capsys, tmp_path):
+    assert main(["train", "--set", "tags=[1, 2]", "--out", str(tmp_path / "x")]) == 2
+    assert "tags[0] must be a string, got 1" in capsys.readouterr().err
+
+
+def test_config_docs_examples_run():
+    import doctest
+
+    from torchrl_elm import config_docs
+
+    result = doctest.testmod(config_docs)
+    assert result.attempted >= 2 and result.failed == 0

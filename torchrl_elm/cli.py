@@ -21,9 +21,11 @@ import os
 import sys
 import traceback
 from collections.abc import Sequence
+from typing import get_args
 
 from torchrl_elm import __version__
-from torchrl_elm.config import ConfigError, TrainConfig, load_config
+from torchrl_elm.config import ConfigError, LoggerName, PresetName, TrainConfig, load_config
+from torchrl_elm.config_docs import fields_help
 from torchrl_elm.errors import NumericalFailure, TrainingFailed, TrainingInterrupted, resume_hint
 from torchrl_elm.models import MODELS
 
@@ -39,10 +41,14 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="torchrl-elm", description="Closed-form ELM Q-learning on TorchRL.")
     parser.add_argument("--version", action="version", version=f"torchrl-elm {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    train = sub.add_parser("train", help="train an agent and write summary.json, config.yaml, checkpoint.pt")
+    train = sub.add_parser("train", help="train an agent and write summary.json, config.yaml, checkpoint.pt",
+                           description="Train an agent; write summary.json, config.yaml, checkpoint.pt.",
+                           epilog=fields_help(), formatter_class=argparse.RawDescriptionHelpFormatter)
     train.add_argument("--env", help="Gymnasium id, e.g. torchrl_elm/Maze-v0 or CartPole-v1")
     train.add_argument("--from-pixels", action="store_true", default=None, help="observe env.render() frames")
     train.add_argument("--obs-key", help="observation key the encoder reads")
+    train.add_argument("--preset", choices=get_args(PresetName),
+                       help="atari: TorchRL's DQN Atari preprocessing (see the preset field below)")
     train.add_argument("--model", choices=list(MODELS), help="feature extractor: " + "; ".join(
         f"{m.name}: {m.summary}" for m in MODELS.values()))
     train.add_argument("--frames", type=int, help="total environment frames")
@@ -51,7 +57,11 @@ def _parser() -> argparse.ArgumentParser:
     train.add_argument("--threshold", type=float, help="eval return counted as solved (default: env spec)")
     train.add_argument("--stop-on-solve", action="store_true", default=None, help="stop once solved")
     train.add_argument("--out", help="output folder")
-    train.add_argument("--logger", choices=("csv", "tensorboard", "wandb", "none"))
+    train.add_argument("--logger", choices=get_args(LoggerName))
+    train.add_argument("--wandb-project", help="W&B project (default: $WANDB_PROJECT or torchrl_elm)")
+    train.add_argument("--wandb-entity", help="W&B entity, a user or team (default: W&B's for your login)")
+    train.add_argument("--wandb-group", help="W&B run group")
+    train.add_argument("--tags", nargs="+", metavar="TAG", help="W&B run tags")
     train.add_argument("--device", choices=("cpu", "cuda"))
     train.add_argument("--config", help="YAML file of TrainConfig fields (a recipe)")
     train.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -70,8 +80,9 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-_RESUME_ALONE = ("env", "from_pixels", "obs_key", "model", "frames", "seed", "num_envs", "threshold",
-                 "stop_on_solve", "out", "logger", "device", "config")
+_RESUME_ALONE = ("env", "from_pixels", "obs_key", "preset", "model", "frames", "seed", "num_envs", "threshold",
+                 "stop_on_solve", "out", "logger", "wandb_project", "wandb_entity", "wandb_group", "tags",
+                 "device", "config")
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -98,6 +109,7 @@ def _config(args: argparse.Namespace) -> TrainConfig:
         env=args.env,
         from_pixels=args.from_pixels,
         obs_key=args.obs_key,
+        preset=args.preset,
         model=args.model,
         frames=args.frames,
         seed=args.seed,
@@ -106,6 +118,10 @@ def _config(args: argparse.Namespace) -> TrainConfig:
         stop_on_solve=args.stop_on_solve,
         out=args.out,
         logger=args.logger,
+        wandb_project=args.wandb_project,
+        wandb_entity=args.wandb_entity,
+        wandb_group=args.wandb_group,
+        tags=args.tags,
         device=args.device,
     )
 

@@ -56,7 +56,8 @@ class TrainConfig:
     frame_stack: int = 1
     """Number of stacked frames (CatFrames) for tasks where history matters."""
     discretize: int | None = None
-    """Bins per dimension for continuous action spaces (TorchRL's ActionDiscretizer)."""
+    """Bins per dimension for continuous (Box) actions, TorchRL's ActionDiscretizer: a d-dimensional
+    action becomes one set of ``discretize ** d`` joint actions (at most 4096)."""
 
     model: str = "helm"
     """Feature extractor, a name in :data:`torchrl_elm.models.MODELS`: ``elm`` (random features),
