@@ -276,3 +276,49 @@ def test_a_rerun_into_the_same_folder_replaces_its_csv_logs(tmp_path):
         steps = [int(step) for step, _ in csv.reader(f)]
     assert steps == sorted(EVAL_STEPS)  # one run's evaluations, not two runs' appended
 
+
+
+def test_wandb_project_entity_group_and_tags_reach_wandb_init(offline_wandb, monkeypatch):
+    """The ``wandb_*`` fields and ``tags`` are ``wandb.init``'s kwargs, and land in the offline run."""
+    import wandb
+
+    calls: list[dict[str, Any]] = []
+    real_init = wandb.init
+
+    def recording_init(**kwargs):
+        calls.append(kwargs)
+        return real_init(**kwargs)
+
+    monkeypatch.setattr(wandb, "init", recording_init)
+    cfg = load_config(env=ENV, model="elm", out=str(offline_wandb / "run"), logger="wandb", overrides=[
+        *TINY, "wandb_project=elm-maze", "wandb_entity=my-team", "wandb_group=sweep-1", "tags=[maze, elm]"])
+    loggers.close_logger(loggers.make_logger(cfg, cfg.output_dir()))
+    (kwargs,) = calls
+    assert kwargs["mode"] == "offline" and kwargs["project"] == "elm-maze" and kwargs["entity"] == "my-team"
+    assert kwargs["group"] == "sweep-1" and kwargs["tags"] == ["maze", "elm"]
+    (run_dir,) = _offline_runs(cfg.output_dir())
+    (run,) = [r.run for r in _wandb_records(next(run_dir.glob("run-*.wandb"))) if r.WhichOneof("record_type") == "run"]
+    assert (run.project, run.run_group, list(run.tags)) == ("elm-maze", "sweep-1", ["maze", "elm"])
+
+
+@pytest.mark.parametrize("env_mode, login, expected", [
+    ("offline", None, "offline"), ("disabled", None, "disabled"), ("online", None, "online"),
+    (None, True, "online"), (None, False, "offline"), (None, OSError("bad netrc"), "offline"),
+])
+def test_wandb_mode_follows_wandb_mode_then_the_users_login(env_mode, login, expected, monkeypatch):
+    import wandb
+
+    def fake_login(**kwargs):
+        assert kwargs == {"prompt": False, "verify": False}, "never prompt, never reach the server"
+        if login is None:
+            raise AssertionError("WANDB_MODE is set: the login is not looked up")
+        if isinstance(login, Exception):
+            raise login
+        return login
+
+    monkeypatch.setattr(wandb, "login", fake_login)
+    if env_mode is None:
+        monkeypatch.delenv("WANDB_MODE", raising=False)
+    else:
+        monkeypatch.setenv("WANDB_MODE", env_mode)
+    assert loggers.wandb_mode() == expected

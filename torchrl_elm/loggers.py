@@ -4,8 +4,9 @@ Where each backend writes, for a run folder ``<out>``:
 
 * ``csv``: ``<out>/logs/<out.name>/scalars/<prefix>/<metric>.csv`` (``step,value`` rows).
 * ``tensorboard``: ``<out>/logs/<out.name>/events.out.tfevents.*`` (the hparams in a subfolder).
-* ``wandb``: ``<out>/wandb/offline-run-<date>_<time>-<id>/`` when ``WANDB_MODE`` is ``offline`` (the
-  default): ``run-<id>.wandb`` holds everything (config, metrics, summary); ``files/media/videos/``
+* ``wandb``: online to the W&B server when you are logged in (``wandb login``, ``WANDB_API_KEY``
+  or a netrc entry) and ``WANDB_MODE`` is unset; otherwise (or with ``WANDB_MODE=offline``)
+  ``<out>/wandb/offline-run-<date>_<time>-<id>/``: ``run-<id>.wandb`` holds everything (config, metrics, summary); ``files/media/videos/``
   the greedy-episode GIF. Offline, W&B writes no ``config.yaml`` / ``wandb-summary.json``: the
   server builds them at ``wandb sync <out>/wandb/offline-run-*`` (or ``wandb sync --yes`` run in
   ``<out>``, which uploads every unsynced run of ``<out>/wandb``).
@@ -58,8 +59,10 @@ def make_logger(cfg: TrainConfig, out_dir: Path, *, name: str | None = None,
                 resume_step: int | None = None) -> Logger | None:
     """``get_logger`` for ``cfg.logger`` writing under ``out_dir``; None for ``"none"``.
 
-    W&B honours ``WANDB_MODE`` (default ``offline``, which needs no server or account), writes its
-    run folder under ``out_dir/wandb`` and logs the resolved config as the run's config. CSV and
+    W&B runs in ``WANDB_MODE`` when it is set, else online when W&B finds your login and offline
+    (no server or account needed) when it does not (:func:`wandb_mode`); it writes its run folder
+    under ``out_dir/wandb``, logs the resolved config as the run's config and takes the project,
+    entity, group and tags from ``cfg.wandb_*`` / ``cfg.tags``. CSV and
     TensorBoard write under ``out_dir/logs/<name>`` and get the flattened config as hparams.
 
     Args:
@@ -87,9 +90,12 @@ def make_logger(cfg: TrainConfig, out_dir: Path, *, name: str | None = None,
     name = name or out_dir.name
     if cfg.logger == "wandb":
         wandb_kwargs: dict[str, Any] = {
-            "mode": os.environ.get("WANDB_MODE", "offline"),
+            "mode": wandb_mode(),
             "config": cfg.to_dict(),
-            "project": os.environ.get("WANDB_PROJECT", "torchrl_elm"),
+            "project": cfg.wandb_project or os.environ.get("WANDB_PROJECT", "torchrl_elm"),
+            "entity": cfg.wandb_entity,
+            "group": cfg.wandb_group,
+            "tags": list(cfg.tags) or None,
             # TorchRL would otherwise overwrite config["env"] (the env id) with the package list
             "log_env_packages": False,
         }
@@ -107,6 +113,28 @@ def make_logger(cfg: TrainConfig, out_dir: Path, *, name: str | None = None,
         logger.experiment.close()
         logger.experiment = SummaryWriter(log_dir=log_dir, purge_step=resume_step + 1)
     return logger
+
+
+def wandb_mode() -> str:
+    """``WANDB_MODE`` when set; else ``online`` when W&B finds a login (key or netrc), ``offline`` if not.
+
+    The login is looked up with ``wandb.login(prompt=False, verify=False)``: no prompt, no network.
+
+    Examples:
+        >>> os.environ.get("WANDB_MODE") == "offline" and wandb_mode() == "offline"  # tests run offline
+        True
+    """
+    mode = os.environ.get("WANDB_MODE")
+    if mode:
+        return mode
+    import wandb
+
+    try:
+        logged_in = wandb.login(prompt=False, verify=False)
+    except Exception as err:  # a broken settings file or netrc: W&B could not log in either
+        log.warning("W&B login not usable (%s: %s); logging offline", type(err).__name__, err)
+        logged_in = False
+    return "online" if logged_in else "offline"
 
 
 def trim_csv_logs(log_dir: Path, step: int) -> None:
