@@ -17,6 +17,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import inspect
+import itertools
 import textwrap
 from typing import Any, Literal, get_args, get_origin, get_type_hints
 
@@ -27,7 +28,7 @@ def field_docs(cls: type = TrainConfig) -> dict[str, str]:
     """``{field name: its docstring, whitespace collapsed}`` of a dataclass documented field by field."""
     (node,) = ast.parse(textwrap.dedent(inspect.getsource(cls))).body
     docs: dict[str, str] = {}
-    for stmt, following in zip(node.body, node.body[1:]):
+    for stmt, following in itertools.pairwise(node.body):
         if (isinstance(stmt, ast.AnnAssign) and isinstance(stmt.target, ast.Name)
                 and isinstance(following, ast.Expr) and isinstance(following.value, ast.Constant)
                 and isinstance(following.value.value, str)):
