@@ -194,14 +194,14 @@ def test_wandb_runs_one_after_another_in_one_process(offline_wandb, monkeypatch,
         assert bool(list(run_dir.glob("files/media/videos/eval/*.gif"))) is has_video
 
 
-def test_tensorboard_event_files_hold_the_eval_scalars(tmp_path):
-    """TensorBoard: event files under ``<out>/logs/<name>``, readable by ``EventAccumulator``."""
+def test_tensorboard_event_files_hold_the_eval_scalars_hparams_and_video(tmp_path):
+    """TensorBoard: one run under ``<out>/logs/<name>``, readable by ``EventAccumulator``."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     summary = train(_cfg(tmp_path, "tensorboard"))
     log_dir = Path(summary["out"]) / "logs" / "run"
     assert list(log_dir.glob("events.out.tfevents.*"))
-    events = EventAccumulator(str(log_dir), size_guidance={"scalars": 0})
+    events = EventAccumulator(str(log_dir), size_guidance={"scalars": 0, "images": 0})
     events.Reload()
     assert set(SCALARS + FINAL) <= set(events.Tags()["scalars"])
     returns = events.Scalars("eval/return_mean")
@@ -210,6 +210,24 @@ def test_tensorboard_event_files_hold_the_eval_scalars(tmp_path):
     (final,) = events.Scalars("eval/final_return_mean")
     assert final.step == 120 and final.value == pytest.approx(summary["eval_return_mean"])
     assert [event.step for event in events.Scalars("train/td_error_rmse")] == TRAIN_STEPS
+
+
+    # the hparams sit in the run itself, next to its final metrics (no add_hparams subfolder run)
+    from tensorboard.plugins.hparams import plugin_data_pb2
+
+    assert [p for p in log_dir.iterdir() if p.is_dir()] == []
+    content = events.PluginTagToContent("hparams")
+    assert set(content) == {"_hparams_/experiment", "_hparams_/session_start_info", "_hparams_/session_end_info"}
+    experiment = plugin_data_pb2.HParamsPluginData.FromString(content["_hparams_/experiment"]).experiment
+    assert {info.name.tag for info in experiment.metric_infos} == set(FINAL)
+    start = plugin_data_pb2.HParamsPluginData.FromString(content["_hparams_/session_start_info"]).session_start_info
+    assert start.hparams["env"].string_value == ENV and start.hparams["frames"].number_value == 120
+    assert start.hparams["env_kwargs.size"].number_value == 5
+
+    # the greedy episode as an animated GIF image summary, written without moviepy
+    (video,) = events.Images("eval/video")
+    assert video.step == 120 and video.encoded_image_string[:6] == b"GIF89a"
+    assert video.width >= 128 and video.height >= 128
 
 
 def test_csv_is_the_default_with_one_file_per_scalar(tmp_path):

@@ -3,7 +3,10 @@
 Where each backend writes, for a run folder ``<out>``:
 
 * ``csv``: ``<out>/logs/<out.name>/scalars/<prefix>/<metric>.csv`` (``step,value`` rows).
-* ``tensorboard``: ``<out>/logs/<out.name>/events.out.tfevents.*`` (the hparams in a subfolder).
+* ``tensorboard``: ``<out>/logs/<out.name>/events.out.tfevents.*``: the scalars, the greedy-episode
+  GIF (an animated image summary, as ``SummaryWriter.add_video`` writes it, but encoded without
+  moviepy) and, at the end, the hparams with the run's final metrics, all in the one run
+  (``add_hparams`` would write a separate run).
 * ``wandb``: online to the W&B server when you are logged in (``wandb login``, ``WANDB_API_KEY``
   or a netrc entry) and ``WANDB_MODE`` is unset; otherwise (or with ``WANDB_MODE=offline``)
   ``<out>/wandb/offline-run-<date>_<time>-<id>/``: ``run-<id>.wandb`` holds everything (config, metrics, summary); ``files/media/videos/``
@@ -62,8 +65,9 @@ def make_logger(cfg: TrainConfig, out_dir: Path, *, name: str | None = None,
     W&B runs in ``WANDB_MODE`` when it is set, else online when W&B finds your login and offline
     (no server or account needed) when it does not (:func:`wandb_mode`); it writes its run folder
     under ``out_dir/wandb``, logs the resolved config as the run's config and takes the project,
-    entity, group and tags from ``cfg.wandb_*`` / ``cfg.tags``. CSV and
-    TensorBoard write under ``out_dir/logs/<name>`` and get the flattened config as hparams.
+    entity, group and tags from ``cfg.wandb_*`` / ``cfg.tags``. CSV and TensorBoard write under
+    ``out_dir/logs/<name>``; CSV gets the flattened config as hparams now, TensorBoard with the
+    final metrics (:func:`log_final_metrics`).
 
     Args:
         cfg: the run's configuration (``cfg.logger`` picks the backend).
@@ -105,7 +109,8 @@ def make_logger(cfg: TrainConfig, out_dir: Path, *, name: str | None = None,
         trim_csv_logs(out_dir / "logs" / name, resume_step)
     logger = get_logger(cfg.logger, logger_name=str(out_dir / "logs"), experiment_name=name)
     if resume_step is None:
-        logger.log_hparams(_flat(cfg.to_dict()))
+        if cfg.logger == "csv":  # TensorBoard gets them with the final metrics
+            logger.log_hparams(_flat(cfg.to_dict()))
     elif cfg.logger == "tensorboard":
         from torch.utils.tensorboard import SummaryWriter
 
@@ -173,9 +178,13 @@ def _is_wandb(logger: Logger) -> bool:
     return type(logger).__name__ == "WandbLogger"
 
 
+def _is_tensorboard(logger: Logger) -> bool:
+    return type(logger).__name__ == "TensorboardLogger"
+
+
 def takes_video(logger: Logger | None) -> bool:
-    """Whether :func:`log_video` sends videos to ``logger`` (W&B only), so frames are worth recording."""
-    return logger is not None and _is_wandb(logger)
+    """Whether :func:`log_video` sends videos to ``logger`` (W&B, TensorBoard), so frames are worth recording."""
+    return logger is not None and (_is_wandb(logger) or _is_tensorboard(logger))
 
 
 def log_metrics(logger: Logger | None, metrics: dict[str, float | None], step: int) -> None:
@@ -195,14 +204,49 @@ def log_metrics(logger: Logger | None, metrics: dict[str, float | None], step: i
     logger.log_metrics(scalars, step=step)
 
 
-def log_video(logger: Logger | None, name: str, frames: list[np.ndarray], step: int, fps: int = 8) -> None:
-    """Sends an episode's ``(H, W, 3)`` uint8 frames as a GIF to loggers that take video (W&B).
+def log_final_metrics(logger: Logger | None, cfg: TrainConfig, metrics: dict[str, float | None], step: int) -> None:
+    """Logs the run's final metrics at ``step``; TensorBoard also gets the hparams, with them, in the run.
 
-    The GIF is encoded by :func:`torchrl_elm.video.write_video` (imageio + Pillow) and handed to
-    ``wandb.Video`` as bytes, so neither moviepy (which ``wandb.Video`` needs for raw arrays and
-    TorchRL's ``WandbLogger.log_video`` insists on) nor ffmpeg is needed. Other backends skip the
-    video; a missing imageio or any failure to encode or log it skips it with a warning: a
-    training run never fails on it.
+    ``SummaryWriter.add_hparams`` writes the hparams into a new run (a subfolder) with copies of
+    the metrics; here the three HParams summaries go to the run's own writer, so TensorBoard's
+    HParams tab shows the config next to the run's own ``eval/final_*`` scalars.
+
+    Args:
+        logger: a logger from :func:`make_logger` (None does nothing).
+        cfg: the run's configuration (its flattened fields are the hparams).
+        metrics: ``{"eval/final_return_mean": 0.5, ...}``; None values are skipped.
+        step: the environment frame count.
+    """
+    log_metrics(logger, metrics, step)
+    if logger is None or not _is_tensorboard(logger):
+        return
+    from torch.utils.tensorboard.summary import hparams
+
+    scalars = {name: float(value) for name, value in metrics.items() if value is not None}
+    writer = logger.experiment._get_file_writer()
+    for summary in hparams(_flat(cfg.to_dict()), scalars):
+        writer.add_summary(summary)
+    logger.experiment.flush()
+
+
+def _tensorboard_gif(logger: Logger, name: str, gif: bytes, step: int) -> None:
+    """An animated GIF as an image summary (what ``add_video`` writes once moviepy encoded it)."""
+    from PIL import Image
+    from tensorboard.compat.proto.summary_pb2 import Summary
+
+    width, height = Image.open(io.BytesIO(gif)).size
+    image = Summary.Image(height=height, width=width, colorspace=3, encoded_image_string=gif)
+    logger.experiment._get_file_writer().add_summary(Summary(value=[Summary.Value(tag=name, image=image)]), step)
+
+
+def log_video(logger: Logger | None, name: str, frames: list[np.ndarray], step: int, fps: int = 8) -> None:
+    """Sends an episode's ``(H, W, 3)`` uint8 frames as a GIF to loggers that take video (W&B, TensorBoard).
+
+    The GIF is encoded by :func:`torchrl_elm.video.write_video` (imageio + Pillow), then handed to
+    ``wandb.Video`` as bytes, or written to TensorBoard as an animated image summary, so neither
+    moviepy (which ``wandb.Video`` needs for raw arrays and TorchRL's ``log_video`` of both
+    backends insists on) nor ffmpeg is needed. CSV skips the video; a missing imageio or any
+    failure to encode or log it skips it with a warning: a training run never fails on it.
 
     Args:
         logger: a logger from :func:`make_logger` (None does nothing).
@@ -211,17 +255,19 @@ def log_video(logger: Logger | None, name: str, frames: list[np.ndarray], step: 
         step: the environment frame count.
         fps: frames per second of the GIF.
     """
-    if logger is None or not frames or not _is_wandb(logger):
+    if not frames or not takes_video(logger):
         return
-    import wandb
-
     from torchrl_elm.video import write_video
 
     try:
         with tempfile.TemporaryDirectory() as tmp:
-            path = write_video(Path(tmp) / "episode.gif", frames, fps=fps)
-            gif = io.BytesIO(path.read_bytes())
-        logger.log_metrics({name: wandb.Video(gif, format="gif")}, step=step)
+            gif = write_video(Path(tmp) / "episode.gif", frames, fps=fps).read_bytes()
+        if _is_wandb(logger):
+            import wandb
+
+            logger.log_metrics({name: wandb.Video(io.BytesIO(gif), format="gif")}, step=step)
+        else:
+            _tensorboard_gif(logger, name, gif, step)
     except Exception as err:  # a video never fails a run
         log.warning("video %r not logged: %s", name, err)
 

@@ -30,7 +30,7 @@ from torchrl_elm.errors import TrainingFailed, TrainingInterrupted
 from torchrl_elm.eval_schedule import EvalSchedule
 from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate, final_eval_seeds
 from torchrl_elm.gram_replay import GramTrackedReplay
-from torchrl_elm.loggers import check_logger, log_metrics, log_video, takes_video
+from torchrl_elm.loggers import check_logger, log_final_metrics, log_metrics, log_video, takes_video
 from torchrl_elm.pipeline import Agent, env_reward_threshold, make_agent, make_env, make_eval_env
 from torchrl_elm.recording import record_episode
 from torchrl_elm.resume_state import (
@@ -248,7 +248,8 @@ class _Run:
             final = _evaluate(agent, final_env, final_seeds)
         finally:
             final_env.close()
-        log_metrics(self.run.logger, {f"eval/final_{k}": v for k, v in final.as_metrics().items()}, self.frames)
+        log_final_metrics(self.run.logger, cfg, {f"eval/final_{k}": v for k, v in final.as_metrics().items()},
+                          self.frames)
         if takes_video(self.run.logger):
             log_video(self.run.logger, "eval/video", record_episode(cfg, agent, final_seeds[0]), self.frames)
         summary = {
