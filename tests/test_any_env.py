@@ -26,7 +26,7 @@ TINY = ["frames=160", "frames_per_batch=40", "init_random_frames=40", "encoder_f
 class TextObservationEnv(gym.Env):
     """A Dict observation holding a ``Text`` space (TorchRL has no spec for it); renders its state."""
 
-    metadata = {"render_modes": ["rgb_array"]}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
 
     def __init__(self, render_mode=None):
         self.render_mode = render_mode
@@ -54,7 +54,7 @@ class FakeAtariEnv(gym.Env):
     """An Atari-shaped env: 210 × 160 RGB frames, 6 actions (0 = NOOP), 10 lives in ``info``, one lost
     every 10 frames."""
 
-    metadata = {"render_modes": ["rgb_array"]}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 8}
 
     def __init__(self, render_mode=None):
         self.render_mode = render_mode
@@ -261,3 +261,29 @@ def test_too_many_joint_actions_name_the_product_and_the_cap():
 def test_docstring_examples_run(module):
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted >= 1 and result.failed == 0
+
+
+def test_the_readme_wrappers_block_is_a_working_config(tmp_path):
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = text.split("## Any Gymnasium env", 1)[1].split("\n## ", 1)[0]
+    (block,) = re.findall(r"```yaml\n(.*?)```", section, flags=re.S)
+    config = tmp_path / "wrapped.yaml"
+    config.write_text("\n".join(line[2:] for line in block.splitlines()))  # the list item's indent
+    cfg = load_config(config)
+    gym_env, _ = env_wrappers.make_gym_env(cfg)
+    assert type(gym_env).__name__ == "TimeLimit" and gym_env.spec.max_episode_steps == 200
+    assert type(gym_env.env).__name__ == "NormalizeObservation"
+
+
+def test_the_atari_preset_on_batched_envs(tmp_path):
+    cfg = load_config(env="FakeAtari-v0", preset="atari", model="elm", num_envs=2, image_size=16,
+                      out=str(tmp_path), overrides=TINY)
+    rollout = make_env(cfg, seed=0, num_envs=2).rollout(12, break_when_any_done=False)
+    assert rollout["pixels"].shape == (2, 12, 4, 16, 16)
+    assert rollout["next", atari.END_OF_LIFE].shape == (2, 12, 1) and rollout["next", atari.END_OF_LIFE].any()
+    from torchrl_elm.train import train
+
+    assert train(cfg)["frames"] == 160
