@@ -218,15 +218,20 @@ def test_the_atari_preset_preprocesses_like_torchrls_dqn_example(tmp_path):
     assert 4 <= int(lost.sum()) <= 5 and not rollout["next", "terminated"].any()
     agent = make_agent(cfg, env)
     assert agent.loss.tensor_keys.terminated == atari.END_OF_LIFE
+    evaluation = make_env(cfg, seed=0, evaluation=True)
+    scored = evaluation.rollout(3, policy=lambda td: td.set("action", evaluation.action_spec.encode(2)))
+    assert scored["next", "reward"].eq(20.0).all(), "evaluations score the game's own rewards"
     summary = main(["train", "--env", "FakeAtari-v0", "--set", "preset=atari", "--model", "elm",
                     "--out", str(tmp_path / "cli"), *[a for o in TINY for a in ("--set", o)]])
     assert summary == 0
 
 
 @pytest.mark.skipif(importlib.util.find_spec("ale_py") is not None, reason="ale_py is installed")
-def test_an_ale_id_without_ale_py_names_the_extra(capsys, tmp_path):
-    assert main(["train", "--env", "ALE/Pong-v5", "--set", "preset=atari", "--out", str(tmp_path / "x")]) == 2
-    assert "needs ale_py: pip install 'torchrl_elm[atari]'" in capsys.readouterr().err
+@pytest.mark.parametrize("env_id", ["ALE/Pong-v5", "ale_py:ALE/Pong-v5"])
+def test_an_ale_id_without_ale_py_names_the_extra(env_id, capsys, tmp_path):
+    assert main(["train", "--env", env_id, "--preset", "atari", "--out", str(tmp_path / "x")]) == 2
+    assert f"env {env_id!r} is an Atari (ALE) id and needs ale_py: pip install 'torchrl_elm[atari]'" in (
+        capsys.readouterr().err)
 
 
 # ------------------------------------------------------------------ multi-dimensional actions

@@ -8,7 +8,8 @@ own ``reset(seed=...)``, so evaluations replay exactly and batched envs get them
 * :class:`NoopReset`: up to 30 no-op (action 0) steps after each reset;
 * ``MaxAndSkipObservation(skip=4)``: each action repeated 4 frames, rewards summed, the last two
   frames max-pooled (ALE sprites flicker);
-* ``TransformReward(np.sign)``: rewards clipped to their sign;
+* ``TransformReward(np.sign)``: rewards clipped to their sign, in training only (evaluations
+  score the game's own rewards);
 * :class:`EndOfLife`: ``info["end_of_life"]`` is true when the episode terminates or a life
   (``info["lives"]``, which ALE envs report) is lost; the loss bootstraps on it instead of
   ``terminated``, while episodes still end at game over.
@@ -96,12 +97,28 @@ class EndOfLife(gymnasium.Wrapper):
         return obs, reward, terminated, truncated, {**info, END_OF_LIFE: np.array([terminated or lost])}
 
 
-def atari_wrappers(env: gymnasium.Env) -> gymnasium.Env:
-    """``env`` with the preset's env-side steps: no-op reset, frame skip 4, reward sign, end of life."""
+def atari_wrappers(env: gymnasium.Env, *, clip_rewards: bool = True) -> gymnasium.Env:
+    """``env`` with the preset's env-side steps: no-op reset, frame skip 4, reward sign, end of life.
+
+    Args:
+        env: the made env.
+        clip_rewards: clip rewards to their sign (training); False keeps them (evaluation).
+    """
     env = NoopReset(env, noop_max=30)
     env = gymnasium.wrappers.MaxAndSkipObservation(env, skip=4)
-    env = gymnasium.wrappers.TransformReward(env, np.sign)
+    if clip_rewards:
+        env = gymnasium.wrappers.TransformReward(env, np.sign)
     return EndOfLife(env)
+
+
+def is_ale_id(env_id: str) -> bool:
+    """Whether ``env_id`` is an Atari (ALE) id, ``ALE/Pong-v5`` or ``ale_py:ALE/Pong-v5``.
+
+    Examples:
+        >>> is_ale_id("ale_py:ALE/Pong-v5"), is_ale_id("CartPole-v1")
+        (True, False)
+    """
+    return env_id.split(":", 1)[-1].startswith("ALE/")
 
 
 def check_atari_id(cfg: TrainConfig) -> None:
@@ -113,7 +130,7 @@ def check_atari_id(cfg: TrainConfig) -> None:
         >>> from torchrl_elm.config import load_config
         >>> check_atari_id(load_config(env="CartPole-v1"))
     """
-    if not cfg.env.startswith("ALE/"):
+    if not is_ale_id(cfg.env):
         return
     if importlib.util.find_spec("ale_py") is None:
         raise ConfigError(f"env {cfg.env!r} is an Atari (ALE) id and needs ale_py: "

@@ -24,7 +24,7 @@ from typing import Any
 import gymnasium
 from gymnasium import spaces
 
-from torchrl_elm.atari import atari_wrappers, check_atari_id
+from torchrl_elm.atari import atari_wrappers, check_atari_id, is_ale_id
 from torchrl_elm.config import ConfigError, TrainConfig
 
 _CONVERTIBLE = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
@@ -92,8 +92,13 @@ def unconvertible_space(space: spaces.Space, key: str = "observation") -> tuple[
     return None
 
 
-def make_gym_env(cfg: TrainConfig) -> tuple[gymnasium.Env, bool]:
+def make_gym_env(cfg: TrainConfig, *, evaluation: bool = False) -> tuple[gymnasium.Env, bool]:
     """``gymnasium.make(cfg.env)`` with the preset's and the user's wrappers, in that order.
+
+    Args:
+        cfg: the run's configuration.
+        evaluation: build the env evaluations score: the Atari preset keeps the game's rewards
+            (training clips them to their sign), as TorchRL's DQN Atari example does.
 
     Returns:
         The env, and whether its observation already *is* the rendered frame: ``from_pixels`` on
@@ -108,11 +113,11 @@ def make_gym_env(cfg: TrainConfig) -> tuple[gymnasium.Env, bool]:
     kwargs = dict(cfg.env_kwargs)
     if cfg.from_pixels:
         kwargs.setdefault("render_mode", "rgb_array")
-    if cfg.preset == "atari" and cfg.env.startswith("ALE/"):
+    if cfg.preset == "atari" and is_ale_id(cfg.env):
         kwargs.setdefault("frameskip", 1)  # the preset skips frames itself (max-pooled)
     env = gymnasium.make(cfg.env, **kwargs)
     if cfg.preset == "atari":
-        env = atari_wrappers(env)
+        env = atari_wrappers(env, clip_rewards=not evaluation)
     for entry in cfg.env_wrappers:
         env = _wrap(env, entry)
     bad = unconvertible_space(env.observation_space)

@@ -67,7 +67,7 @@ def _env_errors(cfg: TrainConfig) -> Iterator[None]:
         raise ConfigError(f"bad env_kwargs {cfg.env_kwargs!r} for {cfg.env!r}: {err}") from err
 
 
-def _base_env(cfg: TrainConfig, num_envs: int = 1) -> EnvBase:
+def _base_env(cfg: TrainConfig, num_envs: int = 1, *, evaluation: bool = False) -> EnvBase:
     """The Gymnasium env (:func:`~torchrl_elm.env_wrappers.make_gym_env`: made, preset, wrapped) as
     a TorchRL env: one ``GymWrapper``, or ``num_envs`` stepped together.
 
@@ -79,14 +79,15 @@ def _base_env(cfg: TrainConfig, num_envs: int = 1) -> EnvBase:
     """
     _import_project_envs(cfg.env)
     if num_envs > 1 and cfg.from_pixels:
-        return SerialEnv(num_envs, partial(_base_env, cfg))
+        return SerialEnv(num_envs, partial(_base_env, cfg, evaluation=evaluation))
     probe = _probe(cfg)
     with _env_errors(cfg):
         if num_envs > 1:
-            vector = SyncVectorEnv([lambda: make_gym_env(cfg)[0]] * num_envs, autoreset_mode=AutoresetMode.SAME_STEP)
+            vector = SyncVectorEnv([lambda: make_gym_env(cfg, evaluation=evaluation)[0]] * num_envs,
+                                   autoreset_mode=AutoresetMode.SAME_STEP)
             env = GymWrapper(vector)
         else:
-            gym_env, rendered = make_gym_env(cfg)
+            gym_env, rendered = make_gym_env(cfg, evaluation=evaluation)
             # an env observed through its render() alone already holds the frame as its observation
             env = GymWrapper(gym_env, from_pixels=cfg.from_pixels and not rendered, pixels_only=False)
     info_specs = {}
@@ -134,7 +135,7 @@ def observation_key(cfg: TrainConfig, env: EnvBase) -> str:
     raise ConfigError(f"cannot tell which observation to use among {keys}: pass --obs-key")
 
 
-def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1) -> TransformedEnv:
+def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1, evaluation: bool = False) -> TransformedEnv:
     """GymWrapper + TorchRL transforms (images: ToTensorImage, GrayScale, Resize, CatFrames).
 
     A continuous ``Box`` action of any dimension becomes one discrete action set, the product of
@@ -143,8 +144,9 @@ def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1) -> TransformedEn
     With ``num_envs > 1`` the env is batched (see :func:`_base_env`); ``env.set_seed(seed)``
     then seeds its envs with ``seed, seed + 1, …`` (Gymnasium's vector-env convention), so
     episode ``i`` of a batched evaluation is the episode a single env seeded ``seed + i`` plays.
+    ``evaluation`` builds the env greedy evaluations score (the Atari preset's rewards unclipped).
     """
-    base = _base_env(cfg, num_envs)
+    base = _base_env(cfg, num_envs, evaluation=evaluation)
     key = observation_key(cfg, base)
     spec = base.observation_spec_unbatched[key]
     transforms = []
@@ -179,7 +181,7 @@ def make_eval_env(cfg: TrainConfig, seeds: list[int]) -> TransformedEnv:
     Envs observed through ``from_pixels`` renders play their episodes one after the other.
     """
     batched = not cfg.from_pixels and len(seeds) > 1
-    return make_env(cfg, seed=seeds[0], num_envs=len(seeds) if batched else 1)
+    return make_env(cfg, seed=seeds[0], num_envs=len(seeds) if batched else 1, evaluation=True)
 
 
 def make_encoder(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:
