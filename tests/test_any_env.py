@@ -292,3 +292,12 @@ def test_the_atari_preset_on_batched_envs(tmp_path):
     from torchrl_elm.train import train
 
     assert train(cfg)["frames"] == 160
+
+
+def test_a_preset_and_wrapped_env_pickles_for_a_resume_checkpoint():
+    import pickle
+
+    cfg = load_config(env="FakeAtari-v0", preset="atari", env_wrappers=["tests.test_any_env:NegateReward"])
+    env = make_env(cfg, seed=0, num_envs=2)
+    restored = pickle.loads(pickle.dumps(env.base_env._env))  # what resume_state saves
+    assert restored.num_envs == 2 and isinstance(restored.envs[0], NegateReward)

@@ -58,7 +58,7 @@ def test_vector_env_with_a_yaml_config(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["train", "--env", "NoSuchEnv-v9"], "unknown env id 'NoSuchEnv-v9'"),
+        (["train", "--env", "NoSuchEnv-v9"], "unknown or unusable env id 'NoSuchEnv-v9'"),
         (["train", "--env", "NoSuchEnv-v9"], "is made as 'module:EnvId' (Gymnasium imports module first)"),
         (["train", "--set", "bogus=1"], "unknown config key 'bogus'"),
         (["train", "--set", "frames=many"], "frames must be an integer, got 'many'"),

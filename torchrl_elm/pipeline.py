@@ -59,8 +59,9 @@ def _env_errors(cfg: TrainConfig) -> Iterator[None]:
     try:
         yield
     except (gymnasium.error.NameNotFound, gymnasium.error.NamespaceNotFound) as err:
-        raise ConfigError(f"unknown env id {cfg.env!r}: {str(err).rstrip('.')}; an env registered by a package is made as "
-                          "'module:EnvId' (Gymnasium imports module first), e.g. 'ale_py:ALE/Pong-v5'") from err
+        raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {str(err).rstrip('.')}; an env registered by a "
+                          "package is made as 'module:EnvId' (Gymnasium imports module first), e.g. "
+                          "'ale_py:ALE/Pong-v5'") from err
     except gymnasium.error.Error as err:
         raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {err}") from err
     except TypeError as err:
@@ -83,7 +84,7 @@ def _base_env(cfg: TrainConfig, num_envs: int = 1, *, evaluation: bool = False) 
     probe = _probe(cfg)
     with _env_errors(cfg):
         if num_envs > 1:
-            vector = SyncVectorEnv([lambda: make_gym_env(cfg, evaluation=evaluation)[0]] * num_envs,
+            vector = SyncVectorEnv([partial(_sub_env, cfg, evaluation)] * num_envs,
                                    autoreset_mode=AutoresetMode.SAME_STEP)
             env = GymWrapper(vector)
         else:
@@ -100,6 +101,11 @@ def _base_env(cfg: TrainConfig, num_envs: int = 1, *, evaluation: bool = False) 
     if num_envs > 1 and probe.image_observation:
         env.append_transform(RenameTransform(["observation"], ["pixels"]))  # GymWrapper made it a TransformedEnv
     return env
+
+
+def _sub_env(cfg: TrainConfig, evaluation: bool) -> gymnasium.Env:
+    """One env of a ``SyncVectorEnv`` (a module-level function: the vector env pickles into a checkpoint)."""
+    return make_gym_env(cfg, evaluation=evaluation)[0]
 
 
 @dataclass
