@@ -179,6 +179,7 @@ def test_from_pixels_observes_only_the_render_of_an_unconvertible_observation(tm
     env = make_env(cfg, seed=0)
     assert [k for k in env.observation_spec.keys() if k not in ("episode_reward", "step_count")] == ["pixels"]
     assert env.rollout(3)["pixels"].shape == (3, 3, 16, 16)
+    assert make_env(cfg, seed=0, num_envs=2).rollout(3)["pixels"].shape == (2, 3, 3, 16, 16)
     assert main(["train", "--env", "TextObs-v0", "--from-pixels", "--model", "elm", "--out", str(tmp_path / "cli"),
                  "--set", "image_size=16", *[a for o in TINY for a in ("--set", o)]]) == 0
     assert json.loads((tmp_path / "cli" / "summary.json").read_text())["frames"] == 160

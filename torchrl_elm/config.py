@@ -46,7 +46,8 @@ class TrainConfig:
     """``atari``: TorchRL's DQN Atari preprocessing (no-op reset, frame skip 4, reward sign,
     end-of-life bootstrapping; grayscale 84 × 84 images, 4 stacked frames unless set otherwise)."""
     from_pixels: bool = False
-    """Observe ``env.render()`` instead of the env's own observation (for vector-state envs)."""
+    """Observe ``env.render()`` instead of the env's own observation (for vector-state envs, and
+    envs whose observation TorchRL cannot convert, e.g. a ``Text`` space: then only the frames)."""
     obs_key: str | None = None
     """Observation key the encoder reads; None picks ``pixels`` or ``observation``."""
     image_size: int = 32
