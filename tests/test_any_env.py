@@ -119,6 +119,11 @@ def negate_reward(env):
     return NegateReward(env)
 
 
+def not_an_env(env):
+    """A callable that does not return an env."""
+    return 42
+
+
 for env_id, entry_point in [("TextObs-v0", TextObservationEnv), ("FakeAtari-v0", FakeAtariEnv),
                             ("Reach-v0", ReachEnv), ("Box4-v0", Box4Env)]:
     if env_id not in gym.registry:
@@ -153,6 +158,7 @@ def test_env_wrappers_apply_to_every_batched_env():
     ("collections:OrderedDict", "is the class OrderedDict, expected a gymnasium.Wrapper subclass"),
     ("math:pi", "is a float, expected a gymnasium.Wrapper subclass or a callable"),
     ("TimeLimit", "must be an import path 'module.path:ClassName'"),
+    ("tests.test_any_env:not_an_env", "returned a int, expected a gymnasium.Env"),
     ({"wrapper": "gymnasium.wrappers:TimeLimit", "kwargs": {"bogus": 1}}, "bad kwargs {'bogus': 1}"),
 ])
 def test_a_bad_wrapper_is_a_config_error_naming_it(entry, message):
