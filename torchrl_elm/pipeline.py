@@ -13,15 +13,13 @@ import gymnasium
 import numpy as np
 import torch
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
-from tensordict.nn import TensorDictModule, TensorDictSequential
-from torchrl.data import Categorical, MultiOneHot, OneHot, Unbounded
+from tensordict.nn import TensorDictSequential
+from torchrl.data import Categorical, OneHot, Unbounded
 from torchrl.envs import (
-    ActionDiscretizer,
     CatFrames,
     Compose,
     EnvBase,
     GrayScale,
-    GymEnv,
     GymWrapper,
     RenameTransform,
     RewardSum,
@@ -34,7 +32,10 @@ from torchrl.envs.libs.gym import default_info_dict_reader
 from torchrl.modules import EGreedyModule, QValueActor
 from torchrl.objectives import DQNLoss
 
+from torchrl_elm.action_product import ProductActionDiscretizer, joint_action_count
+from torchrl_elm.atari import END_OF_LIFE
 from torchrl_elm.config import ConfigError, TrainConfig
+from torchrl_elm.env_wrappers import make_gym_env
 from torchrl_elm.models import MODELS
 from torchrl_elm.modules import FeatureModule, LstsqHead, QNetwork, Standardized
 from torchrl_elm.objectives import LstsqQLoss
@@ -60,14 +61,19 @@ def _env_errors(cfg: TrainConfig) -> Iterator[None]:
     """Turns Gymnasium's rejection of the env id or its kwargs into a ConfigError naming them."""
     try:
         yield
+    except (gymnasium.error.NameNotFound, gymnasium.error.NamespaceNotFound) as err:
+        raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {str(err).rstrip('.')}; an env registered by a "
+                          "package is made as 'module:EnvId' (Gymnasium imports module first), e.g. "
+                          "'ale_py:ALE/Pong-v5'") from err
     except gymnasium.error.Error as err:
         raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {err}") from err
     except TypeError as err:
         raise ConfigError(f"bad env_kwargs {cfg.env_kwargs!r} for {cfg.env!r}: {err}") from err
 
 
-def _base_env(cfg: TrainConfig, num_envs: int = 1) -> EnvBase:
-    """The Gymnasium env as a TorchRL env: one ``GymEnv``, or ``num_envs`` stepped together.
+def _base_env(cfg: TrainConfig, num_envs: int = 1, *, evaluation: bool = False) -> EnvBase:
+    """The Gymnasium env (:func:`~torchrl_elm.env_wrappers.make_gym_env`: made, preset, wrapped) as
+    a TorchRL env: one ``GymWrapper``, or ``num_envs`` stepped together.
 
     Several envs are one Gymnasium ``SyncVectorEnv`` (same-step auto-reset, so the terminal
     observation of an episode is kept) behind one ``GymWrapper``: the transforms, the policy and
@@ -77,33 +83,44 @@ def _base_env(cfg: TrainConfig, num_envs: int = 1) -> EnvBase:
     """
     _import_project_envs(cfg.env)
     if num_envs > 1 and cfg.from_pixels:
-        return SerialEnv(num_envs, partial(_base_env, cfg))
+        return SerialEnv(num_envs, partial(_base_env, cfg, evaluation=evaluation))
     probe = _probe(cfg)
     with _env_errors(cfg):
         if num_envs > 1:
-            vector = SyncVectorEnv([partial(gymnasium.make, cfg.env, **cfg.env_kwargs)] * num_envs,
+            vector = SyncVectorEnv([partial(_sub_env, cfg, evaluation)] * num_envs,
                                    autoreset_mode=AutoresetMode.SAME_STEP)
             env = GymWrapper(vector)
         else:
-            env = GymEnv(cfg.env, from_pixels=cfg.from_pixels, pixels_only=False, **cfg.env_kwargs)
+            gym_env, rendered = make_gym_env(cfg, evaluation=evaluation)
+            # an env observed through its render() alone already holds the frame as its observation
+            env = GymWrapper(gym_env, from_pixels=cfg.from_pixels and not rendered, pixels_only=False)
+    info_specs = {}
     if probe.reports_success:
-        spec = {"is_success": Unbounded(env.batch_size, dtype=torch.bool)}
-        env.set_info_dict_reader(default_info_dict_reader(["is_success"], spec=spec))
+        info_specs["is_success"] = Unbounded(env.batch_size, dtype=torch.bool)
+    if cfg.preset == "atari":  # the loss bootstraps on it (see make_agent)
+        info_specs[END_OF_LIFE] = Unbounded((*env.batch_size, 1), dtype=torch.bool)
+    if info_specs:
+        env.set_info_dict_reader(default_info_dict_reader(list(info_specs), spec=info_specs))
     if num_envs > 1 and probe.image_observation:
         env.append_transform(RenameTransform(["observation"], ["pixels"]))  # GymWrapper made it a TransformedEnv
     return env
 
 
+def _sub_env(cfg: TrainConfig, evaluation: bool) -> gymnasium.Env:
+    """One env of a ``SyncVectorEnv`` (a module-level function: the vector env pickles into a checkpoint)."""
+    return make_gym_env(cfg, evaluation=evaluation)[0]
+
+
 @dataclass
 class _Probe:
     reports_success: bool
-    image_observation: bool  # an RGB uint8 Box that TorchRL's GymEnv names ``pixels``
+    image_observation: bool  # an RGB uint8 Box that TorchRL's GymWrapper names ``pixels``
 
 
 def _probe(cfg: TrainConfig) -> _Probe:
     """What one reset of a throwaway env tells: ``is_success`` in its info, an image observation."""
     with _env_errors(cfg):
-        probe = gymnasium.make(cfg.env, **cfg.env_kwargs)
+        probe, _ = make_gym_env(cfg)
     try:
         _, info = probe.reset(seed=0)
         space = probe.observation_space
@@ -127,14 +144,18 @@ def observation_key(cfg: TrainConfig, env: EnvBase) -> str:
     raise ConfigError(f"cannot tell which observation to use among {keys}: pass --obs-key")
 
 
-def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1) -> TransformedEnv:
-    """GymEnv + TorchRL transforms (images: ToTensorImage, GrayScale, Resize, CatFrames).
+def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1, evaluation: bool = False) -> TransformedEnv:
+    """GymWrapper + TorchRL transforms (images: ToTensorImage, GrayScale, Resize, CatFrames).
+
+    A continuous ``Box`` action of any dimension becomes one discrete action set, the product of
+    ``cfg.discretize`` bins per dimension (:class:`~torchrl_elm.action_product.ProductActionDiscretizer`).
 
     With ``num_envs > 1`` the env is batched (see :func:`_base_env`); ``env.set_seed(seed)``
     then seeds its envs with ``seed, seed + 1, …`` (Gymnasium's vector-env convention), so
     episode ``i`` of a batched evaluation is the episode a single env seeded ``seed + i`` plays.
+    ``evaluation`` builds the env greedy evaluations score (the Atari preset's rewards unclipped).
     """
-    base = _base_env(cfg, num_envs)
+    base = _base_env(cfg, num_envs, evaluation=evaluation)
     key = observation_key(cfg, base)
     spec = base.observation_spec_unbatched[key]
     transforms = []
@@ -154,12 +175,8 @@ def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1) -> TransformedEn
                 f"{cfg.env!r} has a continuous action space ({type(action_spec).__name__}); "
                 "set discretize=N bins per dimension"
             )
-        if action_spec.shape != (1,):
-            raise ConfigError(
-                f"discretize supports 1-dimensional continuous actions; {cfg.env!r} has action shape "
-                f"{tuple(action_spec.shape)}"
-            )
-        transforms.append(ActionDiscretizer(num_intervals=cfg.discretize, categorical=False))
+        joint_action_count(cfg.discretize, tuple(action_spec.shape))
+        transforms.append(ProductActionDiscretizer(num_intervals=cfg.discretize))
     transforms += [StepCounter(), RewardSum()]
     env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)  # no nested TransformedEnv
     env.append_transform(Compose(*transforms))
@@ -173,7 +190,7 @@ def make_eval_env(cfg: TrainConfig, seeds: list[int]) -> TransformedEnv:
     Envs observed through ``from_pixels`` renders play their episodes one after the other.
     """
     batched = not cfg.from_pixels and len(seeds) > 1
-    return make_env(cfg, seed=seeds[0], num_envs=len(seeds) if batched else 1)
+    return make_env(cfg, seed=seeds[0], num_envs=len(seeds) if batched else 1, evaluation=True)
 
 
 def make_encoder(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:
@@ -195,25 +212,6 @@ def _make_model(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> Featur
                           **{**spec.defaults, **cfg.model_kwargs})
     except TypeError as err:
         raise ConfigError(f"bad model_kwargs for model {cfg.model!r}: {err}") from err
-
-
-def _discrete_action_spec(env: EnvBase) -> OneHot | Categorical:
-    """The env's action spec as OneHot/Categorical (a 1-d discretized action is one one-hot)."""
-    spec = env.action_spec_unbatched
-    if isinstance(spec, MultiOneHot) and len(spec.nvec) == 1:
-        return OneHot(int(spec.nvec[0]), dtype=spec.dtype, device=spec.device)
-    return spec
-
-
-class _CastAction(torch.nn.Module):
-    """Casts the one-hot action to the env's dtype (ActionDiscretizer indexes with a bool mask)."""
-
-    def __init__(self, dtype: torch.dtype) -> None:
-        super().__init__()
-        self.dtype = dtype
-
-    def forward(self, action: torch.Tensor) -> torch.Tensor:
-        return action.to(self.dtype)
 
 
 @dataclass
@@ -253,7 +251,7 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent | DQNAgent:
     (for ``model: dqn``, the QNetwork in a QValueActor and TorchRL's ``DQNLoss``)."""
     key = observation_key(cfg, env)
     in_shape = tuple(env.observation_spec_unbatched[key].shape)
-    action_spec = _discrete_action_spec(env)
+    action_spec = env.action_spec_unbatched
     num_actions = action_spec.shape[-1] if isinstance(action_spec, OneHot) else action_spec.n
     spec = MODELS[cfg.model]
     if spec.gradient:
@@ -276,7 +274,7 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent | DQNAgent:
         bellman_tol=cfg.bellman_tol,
         decay=cfg.decay,
     )
-    exploration, greedy, policy = _policies(cfg, env, actor, loss, action_spec)
+    exploration, greedy, policy = _policies(cfg, actor, loss, action_spec)
     return Agent(encoder, head, actor, exploration, greedy, policy, loss, key)
 
 
@@ -292,22 +290,19 @@ def _make_dqn_agent(cfg: TrainConfig, env: EnvBase, key: str, in_shape: tuple[in
     loss = DQNLoss(actor, loss_function=cfg.td_loss, delay_value=True, double_dqn=cfg.double_dqn,
                    action_space=action_spec)
     loss.make_value_estimator(gamma=cfg.gamma)
-    exploration, greedy, policy = _policies(cfg, env, actor, loss, action_spec)
+    exploration, greedy, policy = _policies(cfg, actor, loss, action_spec)
     return DQNAgent(network, actor, exploration, greedy, policy, loss, key)
 
 
-def _policies(cfg: TrainConfig, env: EnvBase, actor: QValueActor, loss: torch.nn.Module,
+def _policies(cfg: TrainConfig, actor: QValueActor, loss: torch.nn.Module,
               action_spec: OneHot | Categorical) -> tuple[EGreedyModule, TensorDictSequential, TensorDictSequential]:
     """ε-greedy exploration, the greedy policy and the exploring policy, on ``cfg.device``."""
     exploration = EGreedyModule(
         spec=action_spec, eps_init=cfg.eps_start, eps_end=cfg.eps_end, annealing_num_steps=cfg.eps_frames
     )
+    if cfg.preset == "atari":  # a lost life ends the bootstrap, not the episode (TorchRL's DQN Atari)
+        loss.set_keys(terminated=END_OF_LIFE)
     device = torch.device(cfg.device)
     for module in (actor, exploration, loss):
         module.to(device)
-    cast = []
-    if isinstance(env.action_spec, MultiOneHot):  # QValueModule emits int64 one-hots
-        cast = [TensorDictModule(_CastAction(env.action_spec.dtype), in_keys=["action"], out_keys=["action"])]
-    greedy = TensorDictSequential(actor, *cast)
-    policy = TensorDictSequential(actor, exploration, *cast)
-    return exploration, greedy, policy
+    return exploration, TensorDictSequential(actor), TensorDictSequential(actor, exploration)
