@@ -10,6 +10,7 @@ double_dqn: true
 lr: 0.0005
 batch_size: 64
 frames_per_batch: 200
+num_envs: 20  # as this task's ELM recipes: batched collection costs no frames
 updates_per_batch: 50
 target_update_interval: 250
 max_grad_norm: 10.0
