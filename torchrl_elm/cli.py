@@ -1,8 +1,9 @@
-"""The ``torchrl-elm`` command line: ``train`` an agent, ``eval`` a checkpoint, ``plot`` runs.
+"""The ``torchrl-elm`` command line: ``train`` an agent, ``eval`` a checkpoint, ``plot`` runs,
+``bench`` models × seeds side by side.
 
 Exit codes: 0 done; 2 bad input (one line on stderr, nothing written); 1 an internal failure
 after a run started (a bug, a diverging solve, a full disk), with the unfinished run kept for
-``--resume``; 128 + N when signal N (SIGINT 2, SIGTERM 15) stopped a run after checkpointing it;
+``--resume``, or a ``bench`` whose table is written but where some run failed; 128 + N when signal N (SIGINT 2, SIGTERM 15) stopped a run after checkpointing it;
 141 when the reader of stdout went away (``torchrl-elm eval | head``).
 
 Examples:
@@ -10,6 +11,8 @@ Examples:
     torchrl-elm train --resume runs/maze
     torchrl-elm eval --checkpoint runs/maze --episodes 20 --video runs/maze/greedy.gif
     torchrl-elm plot runs/maze runs/maze-seed1 --out runs/maze.png
+    torchrl-elm bench --task maze --models elm,helm,dqn --seeds 0-4 --jobs 2 --out results/bench-maze
+    torchrl-elm bench --render results/bench-maze
 """
 
 from __future__ import annotations
@@ -18,12 +21,15 @@ import argparse
 import json
 import logging
 import os
+import shlex
 import sys
 import traceback
 from collections.abc import Sequence
+from pathlib import Path
 
 from torchrl_elm import __version__
-from torchrl_elm.config import ConfigError, TrainConfig, load_config
+from torchrl_elm.bench.plan import DEFAULT_CONFIGS
+from torchrl_elm.config import ConfigError, TrainConfig, load_config, parse_override
 from torchrl_elm.errors import NumericalFailure, TrainingFailed, TrainingInterrupted, resume_hint
 from torchrl_elm.models import MODELS
 
@@ -67,7 +73,27 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("--out", default="learning_curves.png", help="PNG path (default: learning_curves.png)")
     plot.add_argument("--x", choices=("frames", "seconds", "both"), default="both",
                       help="x axis: environment frames, training seconds (log scale) or both (default)")
+    _add_bench(sub)
     return parser
+
+
+def _add_bench(sub) -> None:
+    bench = sub.add_parser("bench", help="train recipes × seeds side by side (interleaved); write results.json, "
+                                         "results.md (table vs DQN) and curves.png")
+    bench.add_argument("--task", help="task whose recipes <TASK>_<MODEL> to run (with --models), e.g. maze")
+    bench.add_argument("--models", help="comma-separated models of --task, e.g. elm,helm,lrf,chelm,dqn")
+    bench.add_argument("--recipes", help="comma-separated recipe names (recipes/configs/<NAME>.yaml), "
+                                         "instead of --task/--models")
+    bench.add_argument("--configs", default=str(DEFAULT_CONFIGS), help="folder of the recipes (default: %(default)s)")
+    bench.add_argument("--seeds", default="0-4", help="training seeds: 0-4, 0,2,5 or 0-2,7 (default: %(default)s)")
+    bench.add_argument("--jobs", type=int, default=2, help="runs at a time, one core each (default: %(default)s)")
+    bench.add_argument("--out", help="benchmark folder (runs/, results.json, results.md, curves.png)")
+    bench.add_argument("--resume", action="store_true",
+                       help="continue the benchmark in --out: finished runs are kept, killed ones continued")
+    bench.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                       help="config override for every run (the common protocol), e.g. --set frames=20000")
+    bench.add_argument("--render", metavar="OUT", help="only rewrite OUT/results.md and OUT/curves.png from "
+                                                       "OUT/results.json (runs nothing)")
 
 
 _RESUME_ALONE = ("env", "from_pixels", "obs_key", "model", "frames", "seed", "num_envs", "threshold",
@@ -127,6 +153,41 @@ def _plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
+    from torchrl_elm.bench import BenchSpec, render, run_bench
+    from torchrl_elm.bench.plan import load_recipe, parse_list, parse_seeds, task_recipes
+
+    if args.render is not None:
+        given = [f"--{n}" for n in ("task", "models", "recipes", "out") if getattr(args, n) is not None]
+        if given or args.resume or args.overrides:
+            raise ConfigError(f"--render only re-renders an existing benchmark: drop {', '.join(given) or '--resume/--set'}")
+        for path in render(args.render):
+            if path is not None:
+                print(path)
+        return 0
+    if args.out is None:
+        raise ConfigError("bench needs --out DIR (or --render DIR)")
+    if (args.recipes is None) == (args.task is None):
+        raise ConfigError("bench needs either --recipes NAME,... or --task TASK --models MODEL,...")
+    if args.task is not None:
+        if args.models is None:
+            raise ConfigError(f"--task {args.task} needs --models, e.g. --models elm,helm,dqn")
+        recipes = task_recipes(args.task, parse_list(args.models, "--models"), args.configs)
+    else:
+        if args.models is not None:
+            raise ConfigError("--models goes with --task; with --recipes name the recipes themselves")
+        recipes = [load_recipe(n, args.configs) for n in parse_list(args.recipes, "--recipes")]
+    for item in args.overrides:
+        parse_override(item)
+    spec = BenchSpec(recipes, parse_seeds(args.seeds), Path(args.out), jobs=args.jobs, overrides=args.overrides,
+                     resume=args.resume, command=shlex.join(["torchrl-elm", *argv]))
+    results = run_bench(spec, on_run=lambda line: print(line, flush=True))
+    for path in render(args.out):
+        if path is not None:
+            print(path)
+    return EXIT_INTERNAL if any(r["status"] != "finished" for r in results["runs"]) else 0
+
+
 class _Stderr:
     """Writes to whatever ``sys.stderr`` is at the time (a stream fixed once may be closed later)."""
 
@@ -160,10 +221,14 @@ def _stdout_gone() -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``torchrl-elm`` and ``python -m torchrl_elm``; returns the exit code (module docstring)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
     _library_logs_to_stderr()
     try:
-        code = {"train": _train, "eval": _eval, "plot": _plot}[args.command](args)
+        if args.command == "bench":
+            code = _bench(args, argv)
+        else:
+            code = {"train": _train, "eval": _eval, "plot": _plot}[args.command](args)
         sys.stdout.flush()
         return code
     except BrokenPipeError:

@@ -14,7 +14,8 @@ union of their x values: each run holds its latest evaluation (a run that stoppe
 value; before its first evaluation it does not count).
 
 :func:`read_run` parses one folder into a :class:`Curve`; :func:`plot_curves` draws any curves
-(e.g. a baseline's, built by hand) into a PNG; :func:`plot_runs` is both, for
+(e.g. a baseline's, built by hand) into a PNG, :func:`plot_panels` one row of them per task
+(``torchrl-elm bench``); :func:`plot_runs` is :func:`read_run` and :func:`plot_curves`, for
 ``torchrl-elm plot``. matplotlib is the ``plots`` extra.
 
 Examples:
@@ -168,6 +169,63 @@ def mean_band(curves: Sequence[Curve], x: XAxis, metric: str) -> tuple[np.ndarra
     return grid, np.nanmean(held, 0), np.nanmin(held, 0), np.nanmax(held, 0)
 
 
+def _metric_names(curves: Sequence[Curve]) -> list[str]:
+    names = [m for m in METRICS if any(m in c.metrics for c in curves)]
+    return names + sorted({m for c in curves for m in c.metrics} - set(names))
+
+
+def _groups(curves: Sequence[Curve]) -> dict[str, list[Curve]]:
+    groups: dict[str, list[Curve]] = {}
+    for curve in curves:
+        groups.setdefault(curve.label, []).append(curve)
+    return groups
+
+
+def _draw(ax, groups: Mapping[str, Sequence[Curve]], axis: XAxis, metric: str, title: str | None = None) -> None:
+    """One panel: every group's mean curve of ``metric`` vs ``axis`` with its min–max band."""
+    from matplotlib.ticker import LogFormatter
+
+    for color, (label, members) in enumerate(groups.items()):
+        members = [c for c in members if metric in c.metrics]
+        if not members:
+            continue
+        xs, mean, low, high = mean_band(members, axis, metric)
+        ax.plot(xs, mean, drawstyle="steps-post", marker=".", color=f"C{color}",
+                label=f"{label} ({len(members)} run{'s' * (len(members) > 1)})")
+        ax.fill_between(xs, low, high, step="post", alpha=0.2, color=f"C{color}", linewidth=0)
+    if axis == "seconds":
+        ax.set_xscale("log")
+        ax.xaxis.set_major_formatter(LogFormatter(labelOnlyBase=False))
+        ax.xaxis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
+    ax.set_xlabel(_X_LABELS[axis])
+    ax.set_ylabel(METRICS.get(metric, metric))
+    if title is not None:
+        ax.set_title(title, fontsize="medium")
+    ax.grid(alpha=0.3)
+
+
+def _figure(n_rows: int, n_cols: int):
+    try:
+        from matplotlib.figure import Figure
+    except ImportError:
+        raise ImportError("plotting needs matplotlib: pip install 'torchrl_elm[plots]'") from None
+    fig = Figure(figsize=(5.5 * n_cols, 3.4 * n_rows), layout="constrained")
+    return fig, fig.subplots(n_rows, n_cols, squeeze=False)
+
+
+def _x_axes(x: str) -> list[XAxis]:
+    if x not in X_CHOICES:
+        raise ValueError(f"x must be one of {X_CHOICES}, got {x!r}")
+    return ["frames", "seconds"] if x == "both" else [x]  # type: ignore[list-item]
+
+
+def _save(fig, out: str | Path) -> Path:
+    path = Path(out)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    return path
+
+
 def plot_curves(curves: Sequence[Curve], out: str | Path, x: str = "both") -> Path:
     """Draws mean curves with min–max bands, one colour per label, into a PNG.
 
@@ -186,45 +244,52 @@ def plot_curves(curves: Sequence[Curve], out: str | Path, x: str = "both") -> Pa
         ValueError: for an unknown ``x`` or no curves.
         ImportError: without matplotlib, naming the ``plots`` extra.
     """
-    if x not in X_CHOICES:
-        raise ValueError(f"x must be one of {X_CHOICES}, got {x!r}")
+    axes_x = _x_axes(x)
     if not curves:
         raise ValueError("no curves to plot")
-    try:
-        from matplotlib.figure import Figure
-        from matplotlib.ticker import LogFormatter
-    except ImportError:
-        raise ImportError("plotting needs matplotlib: pip install 'torchrl_elm[plots]'") from None
-    axes_x: list[XAxis] = ["frames", "seconds"] if x == "both" else [x]  # type: ignore[list-item]
-    names = [m for m in METRICS if any(m in c.metrics for c in curves)]
-    names += sorted({m for c in curves for m in c.metrics} - set(names))
-    groups: dict[str, list[Curve]] = {}
-    for curve in curves:
-        groups.setdefault(curve.label, []).append(curve)
-    fig = Figure(figsize=(5.5 * len(axes_x), 3.4 * len(names)), layout="constrained")
-    axes = fig.subplots(len(names), len(axes_x), squeeze=False)
+    names = _metric_names(curves)
+    groups = _groups(curves)
+    fig, axes = _figure(len(names), len(axes_x))
     for row, metric in zip(axes, names, strict=True):
         for ax, axis in zip(row, axes_x, strict=True):
-            for color, (label, members) in enumerate(groups.items()):
-                members = [c for c in members if metric in c.metrics]
-                if not members:
-                    continue
-                xs, mean, low, high = mean_band(members, axis, metric)
-                ax.plot(xs, mean, drawstyle="steps-post", marker=".", color=f"C{color}",
-                        label=f"{label} ({len(members)} run{'s' * (len(members) > 1)})")
-                ax.fill_between(xs, low, high, step="post", alpha=0.2, color=f"C{color}", linewidth=0)
-            if axis == "seconds":
-                ax.set_xscale("log")
-                ax.xaxis.set_major_formatter(LogFormatter(labelOnlyBase=False))
-                ax.xaxis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
-            ax.set_xlabel(_X_LABELS[axis])
-            ax.set_ylabel(METRICS.get(metric, metric))
-            ax.grid(alpha=0.3)
+            _draw(ax, groups, axis, metric)
     axes[0][0].legend(fontsize="small", title="mean, min–max band")
-    path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    return path
+    return _save(fig, out)
+
+
+def plot_panels(panels: Mapping[str, Sequence[Curve]], out: str | Path, x: str = "both") -> Path:
+    """One row of panels per title (e.g. a task): every metric present × every x axis.
+
+    Args:
+        panels: ``{row title: curves}``; within a row, curves with the same label are averaged.
+        out: the PNG path (parent folders are created).
+        x: ``"frames"``, ``"seconds"`` or ``"both"``.
+
+    Returns:
+        The written path.
+
+    Raises:
+        ValueError: for an unknown ``x``, no rows or a row without curves.
+        ImportError: without matplotlib, naming the ``plots`` extra.
+    """
+    axes_x = _x_axes(x)
+    if not panels:
+        raise ValueError("no curves to plot")
+    empty = [title for title, curves in panels.items() if not curves]
+    if empty:
+        raise ValueError(f"no curves to plot for {empty}")
+    names = _metric_names([c for curves in panels.values() for c in curves])
+    fig, axes = _figure(len(panels), len(names) * len(axes_x))
+    for row, (title, curves) in zip(axes, panels.items(), strict=True):
+        groups = _groups(curves)
+        cells = [(metric, axis) for metric in names for axis in axes_x]
+        for ax, (metric, axis) in zip(row, cells, strict=True):
+            if any(metric in c.metrics for c in curves):
+                _draw(ax, groups, axis, metric, title)
+            else:
+                ax.set_axis_off()
+        row[0].legend(fontsize="small", title="mean, min–max band")
+    return _save(fig, out)
 
 
 def plot_runs(run_dirs: Sequence[str | Path], out: str | Path, x: str = "both") -> Path:
