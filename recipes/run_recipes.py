@@ -13,6 +13,10 @@ Writes ``OUT/NAME.json`` (config path, every run's summary) and ``OUT/table.md``
 recipe: threshold, frame budget, seeds solved, median time to threshold in seconds and frames
 over the solved seeds, final greedy return mean ± 95% CI over seeds, final success rate), with
 the machine, date and command. One line is printed per finished run.
+
+To compare models side by side (a task's models and the DQN baseline, interleaved, with decision
+latency, Q* error and peak memory) use ``torchrl-elm bench``; this script shares its child-run,
+trunk and statistics code (``torchrl_elm.bench``).
 """
 
 from __future__ import annotations
@@ -20,74 +24,34 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import json
+import logging
 import math
 import os
 import platform
 import shlex
 import statistics
-import subprocess
 import sys
-import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "recipes" / "configs"
+sys.path.insert(0, str(ROOT))  # this checkout's torchrl_elm when run as a script
 
-# Student t 97.5% quantiles for n-1 degrees of freedom (95% two-sided CI of a mean).
-_T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262,
-         10: 2.228, 15: 2.131, 20: 2.086, 30: 2.042}
-
-
-def t975(dof: int) -> float:
-    """The 97.5% Student-t quantile for ``dof`` degrees of freedom (nearest tabulated below, 1.96 for large)."""
-    if dof < 1:
-        return float("nan")
-    keys = [k for k in _T975 if k <= dof]
-    return _T975[max(keys)] if dof <= 30 else 1.96
-
-
-def mean_ci(values: list[float]) -> tuple[float, float]:
-    """Mean and the half-width of its 95% CI (Student t); half-width NaN for a single value."""
-    if not values:
-        return float("nan"), float("nan")
-    m = statistics.fmean(values)
-    if len(values) < 2:
-        return m, float("nan")
-    return m, t975(len(values) - 1) * statistics.stdev(values) / math.sqrt(len(values))
-
+from torchrl_elm.bench.plan import available, load_recipe  # noqa: E402
+from torchrl_elm.bench.processes import run_measured, train_command  # noqa: E402
+from torchrl_elm.bench.stats import mean_ci  # noqa: E402
+from torchrl_elm.bench.trunks import ensure_trunk as build_trunk  # noqa: E402
+from torchrl_elm.machine import cpu_model  # noqa: E402
 
 def recipe_names() -> list[str]:
-    return sorted(p.stem for p in CONFIGS.glob("*.yaml"))
+    return available(CONFIGS)
 
 
-def _trunk_path(config: Path) -> str | None:
-    import yaml
-
-    data = yaml.safe_load(config.read_text()) or {}
-    trunk = (data.get("model_kwargs") or {}).get("trunk")
-    return trunk if isinstance(trunk, str) else None
-
-
-def ensure_trunk(config: Path, log=print) -> float:
-    """Builds the recipe's pretrained trunk if it is missing; returns the pretraining seconds.
-
-    If the file already exists, returns the seconds recorded next to it (``<file>.json``) so that
-    time to threshold always includes pre-training, or 0.0 when no trunk is configured.
-    """
-    trunk = _trunk_path(config)
-    if trunk is None:
-        return 0.0
-    path = ROOT / trunk
-    meta = path.with_suffix(path.suffix + ".json")
-    if not path.is_file():
-        log(f"pretraining {trunk} (recipes/pretrain_trunk.py) ...")
-        cmd = [sys.executable, str(ROOT / "recipes" / "pretrain_trunk.py"), "--out", str(path)]
-        subprocess.run(cmd, cwd=ROOT, check=True)
-    if meta.is_file():
-        return float(json.loads(meta.read_text()).get("seconds", 0.0))
-    return 0.0
+def ensure_trunk(config: Path) -> float:
+    """Builds the recipe's pretrained trunk if it is missing; returns the pretraining seconds (0 without one)."""
+    return build_trunk(load_recipe(config.stem, config.parent).trunk, root=ROOT)
 
 
 def _load_run(run_dir: Path) -> dict[str, Any]:
@@ -99,28 +63,21 @@ def _load_run(run_dir: Path) -> dict[str, Any]:
 
 
 def run_one(name: str, seed: int, out: Path, extra: list[str], resume: bool = False) -> dict[str, Any]:
-    """One training subprocess; returns its summary (or an ``error`` record).
+    """One training subprocess; returns its summary (or an ``error`` record), with its wall time and peak RSS.
 
     With ``resume``, a run folder that already holds a ``summary.json`` is collected, not rerun.
     """
     run_dir = out / name / f"s{seed}"
     if resume and (run_dir / "summary.json").is_file():
         return _load_run(run_dir) | {"resumed": True}
-    cmd = [sys.executable, "-m", "torchrl_elm", "train", "--config", str(CONFIGS / f"{name}.yaml"),
-           "--seed", str(seed), "--out", str(run_dir), "--set", "progress=false"]
-    for item in extra:
-        cmd += ["--set", item]
-    run_dir.mkdir(parents=True, exist_ok=True)
-    tic = time.perf_counter()
-    with open(run_dir / "stdout.log", "w") as logf:
-        proc = subprocess.run(cmd, cwd=ROOT, stdout=logf, stderr=subprocess.STDOUT)
-    wall = time.perf_counter() - tic
+    cmd = train_command(CONFIGS / f"{name}.yaml", seed, run_dir, extra)
+    measured = run_measured(cmd, cwd=ROOT, log_path=run_dir / "stdout.log")
     summary_file = run_dir / "summary.json"
-    if proc.returncode != 0 or not summary_file.is_file():
-        return {"seed": seed, "error": f"exit code {proc.returncode}, see {run_dir / 'stdout.log'}",
-                "wall_seconds": wall}
-    (run_dir / "wall_seconds.txt").write_text(f"{wall:.3f}")
-    return _load_run(run_dir)
+    if measured.exit_code != 0 or not summary_file.is_file():
+        return {"seed": seed, "error": f"exit code {measured.exit_code}, see {run_dir / 'stdout.log'}",
+                "wall_seconds": measured.wall_seconds}
+    (run_dir / "wall_seconds.txt").write_text(f"{measured.wall_seconds:.3f}")
+    return _load_run(run_dir) | {"peak_rss_mb": measured.peak_rss_mb}
 
 
 def build_row(name: str, runs: list[dict[str, Any]], pretrain_seconds: float = 0.0,
@@ -158,21 +115,9 @@ def _fmt(value: Any, spec: str = ".1f") -> str:
 
 
 def machine() -> dict[str, Any]:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    try:
-        import torch
+    import torch
 
-        torch_version = torch.__version__
-    except ImportError:  # pragma: no cover
-        torch_version = "?"
-    return {"cpu": cpu, "cores": os.cpu_count(), "torch": torch_version, "python": platform.python_version()}
+    return {"cpu": cpu_model(), "cores": os.cpu_count(), "torch": torch.__version__, "python": platform.python_version()}
 
 
 def format_table(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
@@ -222,6 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="extra config override for every run")
     args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
     names = args.names or recipe_names()
     unknown = [n for n in names if not (CONFIGS / f"{n}.yaml").is_file()]
     if unknown:
