@@ -45,6 +45,7 @@ from torchrl_elm.bench.stats import mean_ci  # noqa: E402
 from torchrl_elm.bench.trunks import ensure_trunk as build_trunk  # noqa: E402
 from torchrl_elm.machine import cpu_model  # noqa: E402
 
+
 def recipe_names() -> list[str]:
     return available(CONFIGS)
 

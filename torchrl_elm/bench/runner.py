@@ -124,7 +124,7 @@ def _reused(recipe: Recipe, seed: int, out: Path, previous: dict[str, Any] | Non
     summary = json.loads((folder / SUMMARY_NAME).read_text())
     for old in (previous or {}).get("runs", []):
         if old["recipe"] == recipe.name and old["seed"] == seed and old["status"] == "finished":
-            return old | {"summary": summary, "reused": True}
+            return old | {"out": str(folder), "summary": summary, "reused": True}
     return _record(recipe, seed, out) | {"status": "finished", "summary": summary, "reused": True}
 
 
@@ -172,10 +172,12 @@ def run_bench(spec: BenchSpec, *, on_run: Callable[[str], None] | None = None) -
     out = Path(spec.out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     pretrain = {r.name: ensure_trunk(r.trunk, root=spec.root) for r in spec.recipes}
+    now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     results: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION,
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "command": spec.command,
+        "date": now if previous is None else previous["date"],
+        "command": spec.command if previous is None else previous["command"],
+        "resumed": [] if previous is None else [*previous.get("resumed", []), {"date": now, "command": spec.command}],
         "machine": machine_info() | {"jobs": spec.jobs},
         "seeds": list(spec.seeds),
         "overrides": list(spec.overrides),

@@ -182,6 +182,7 @@ def render_markdown(results: dict[str, Any]) -> str:
         "",
         f"Command: `{results['command']}`",
         "",
+        *[line for r in results.get("resumed", []) for line in (f"Resumed {r['date']}: `{r['command']}`", "")],
         *table_lines(results),
         "",
         FOOTNOTE,

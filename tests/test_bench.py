@@ -1,0 +1,304 @@
+"""``torchrl-elm bench``: real tiny runs, results.json's schema, resume, the table's maths, bad input."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from torchrl_elm.bench.plan import interleave, load_recipe, parse_seeds
+from torchrl_elm.bench.processes import train_command
+from torchrl_elm.bench.stats import mean_ci, median_iqr
+from torchrl_elm.bench.table import render_markdown, rows, speedup, table_lines
+from torchrl_elm.cli import main
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+TINY = """\
+frames: 400
+frames_per_batch: 100
+init_random_frames: 100
+encoder_fit_frames: 100
+eval_interval: 100
+eval_episodes: 2
+bellman_iterations: 2
+"""
+RECIPES = {
+    "cartpole_elm": "env: CartPole-v1\nmodel: elm\nmodel_kwargs: {num_features: 16}\nthreshold: 20.0\n",
+    "maze_elm": "env: torchrl_elm/Maze-v0\nenv_kwargs: {size: 5}\nimage_size: 16\nmodel: elm\n"
+                "model_kwargs: {num_features: 32}\n",
+}
+RUN_KEYS = {"recipe", "task", "model", "seed", "out", "status", "exit_code", "continued", "reused", "wall_seconds",
+            "peak_rss_mb", "summary", "probe"}
+PROBE_KEYS = {"latency_ms_median", "latency_ms_p99", "latency_calls", "q_rmse", "optimal_action_rate",
+              "oracle_states", "oracle_seed"}
+
+
+@pytest.fixture(scope="module")
+def configs(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("configs")
+    for name, text in RECIPES.items():
+        (folder / f"{name}.yaml").write_text(text + TINY)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def bench(configs, tmp_path_factory):
+    """One benchmark of the two tiny recipes, seed 0, both at once; its folder and printed lines."""
+    out = tmp_path_factory.mktemp("bench") / "b"
+    argv = ["bench", "--configs", str(configs), "--recipes", "cartpole_elm,maze_elm", "--seeds", "0", "--jobs", "2",
+            "--out", str(out)]
+    stdout = io.StringIO()
+    with contextlib.redirect_stdout(stdout):
+        assert main(argv) == 0
+    return out, stdout.getvalue().splitlines()
+
+
+def test_bench_writes_every_run_with_summary_probe_wall_and_rss(bench):
+    out, lines = bench
+    results = json.loads((out / "results.json").read_text())
+    assert {"schema_version", "date", "command", "resumed", "machine", "seeds", "overrides", "recipes",
+            "runs"} <= results.keys()
+    assert results["command"].startswith("torchrl-elm bench --configs") and results["resumed"] == []
+    assert {"cpu", "logical_cpus", "torch", "python", "jobs"} <= results["machine"].keys()
+    assert [r["name"] for r in results["recipes"]] == ["cartpole_elm", "maze_elm"]
+    assert [(r["task"], r["model"], r["pretrain_seconds"]) for r in results["recipes"]] == [
+        ("cartpole", "elm", 0.0), ("maze", "elm", 0.0)]
+    assert [(r["recipe"], r["seed"]) for r in results["runs"]] == [("cartpole_elm", 0), ("maze_elm", 0)]
+    for run in results["runs"]:
+        assert set(run) == RUN_KEYS
+        assert run["status"] == "finished" and run["exit_code"] == 0 and not run["reused"]
+        assert Path(run["out"]) == out / "runs" / run["recipe"] / "s0"
+        assert run["summary"]["frames"] == 400 and run["summary"]["seed"] == 0
+        assert 0 < run["summary"]["train_seconds"] < run["wall_seconds"]
+        assert 50 < run["peak_rss_mb"] < 4000  # a python + torch process, in MiB
+        probe = run["probe"]
+        assert set(probe) == PROBE_KEYS and probe["latency_calls"] == 200
+        assert 0 < probe["latency_ms_median"] <= probe["latency_ms_p99"]
+    cartpole, maze = (r["probe"] for r in results["runs"])
+    assert cartpole["q_rmse"] is None and cartpole["optimal_action_rate"] is None  # no oracle
+    assert math.isfinite(maze["q_rmse"]) and maze["q_rmse"] > 0 and 0 <= maze["optimal_action_rate"] <= 1
+    assert maze["oracle_states"] == 200
+    progress = [line for line in lines if " seed 0: " in line]
+    assert len(progress) == 2 and "[1/2 done, ETA" in progress[0] and progress[1].endswith("[2/2 done]")
+    assert all("final return" in line for line in progress)
+    assert lines[-2:] == [str(out / "results.md"), str(out / "curves.png")]
+
+
+def test_results_md_has_a_row_per_task_and_model_and_the_png(bench):
+    out, _ = bench
+    text = (out / "results.md").read_text()
+    assert "Command: `torchrl-elm bench" in text and "Machine: " in text and "Date: " in text
+    row = {line.split("|")[1].strip(): line for line in text.splitlines() if line.startswith("| cartpole")
+           or line.startswith("| maze")}
+    assert set(row) == {"cartpole", "maze"}
+    cells = [c.strip() for c in row["cartpole"].split("|")[1:-1]]
+    assert cells[1] == "elm" and cells[7:11] == ["–", "–", "–", "–"]  # no DQN row, no oracle
+    assert "*Q RMSE*" in text and "*speed-up vs DQN*" in text
+    assert (out / "curves.png").read_bytes().startswith(PNG_MAGIC)
+
+
+def test_render_rewrites_md_and_png_from_results_json_alone(bench, tmp_path, capsys):
+    out, _ = bench
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    before = (copy / "results.md").read_text()
+    (copy / "results.md").unlink()
+    (copy / "curves.png").unlink()
+    assert main(["bench", "--render", str(copy)]) == 0
+    assert (copy / "results.md").read_text() == before
+    assert (copy / "curves.png").read_bytes().startswith(PNG_MAGIC)
+    assert capsys.readouterr().out.split() == [str(copy / "results.md"), str(copy / "curves.png")]
+
+
+def test_resume_reruns_only_the_run_that_is_missing(bench, configs, tmp_path, capsys):
+    out, _ = bench
+    copy = tmp_path / "b"
+    shutil.copytree(out, copy)
+    kept = copy / "runs" / "cartpole_elm" / "s0" / "summary.json"
+    kept_mtime = kept.stat().st_mtime_ns
+    old = json.loads((copy / "results.json").read_text())
+    shutil.rmtree(copy / "runs" / "maze_elm" / "s0")  # as if the benchmark died before this run
+    argv = ["bench", "--configs", str(configs), "--recipes", "cartpole_elm,maze_elm", "--seeds", "0", "--out",
+            str(copy), "--jobs", "1"]
+    assert main(argv) == 2  # results.json there: not without --resume
+    assert "pass --resume" in capsys.readouterr().err
+    assert main([*argv, "--resume"]) == 0
+    progress = [line for line in capsys.readouterr().out.splitlines() if " seed 0: " in line]
+    assert len(progress) == 1 and progress[0].startswith("maze_elm seed 0: ")
+    assert kept.stat().st_mtime_ns == kept_mtime
+    assert (copy / "runs" / "maze_elm" / "s0" / "summary.json").is_file()
+    results = json.loads((copy / "results.json").read_text())
+    cartpole, maze = results["runs"]
+    assert cartpole["reused"] and cartpole["wall_seconds"] == old["runs"][0]["wall_seconds"]
+    assert cartpole["probe"] == old["runs"][0]["probe"]
+    assert not maze["reused"] and maze["status"] == "finished" and maze["probe"]["q_rmse"] is not None
+    assert results["date"] == old["date"] and len(results["resumed"]) == 1
+
+
+def test_resume_continues_a_killed_run(configs, tmp_path, capsys):
+    out = tmp_path / "b"
+    recipe = load_recipe("maze_elm", configs)
+    overrides = ["frames=4000", "eval_interval=2000", "checkpoint_every=1"]
+    folder = out / "runs" / "maze_elm" / "s0"
+    partial = folder.parent / ".s0.partial"
+    folder.parent.mkdir(parents=True)
+    proc = subprocess.Popen(train_command(recipe.config, 0, folder, overrides), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    deadline = time.monotonic() + 120
+    while not (partial / "checkpoint.pt").is_file() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert (partial / "checkpoint.pt").is_file() and not (folder / "summary.json").exists()
+    argv = ["bench", "--configs", str(configs), "--recipes", "maze_elm", "--seeds", "0", "--out", str(out),
+            "--resume", *[f"--set={o}" for o in overrides]]
+    assert main(argv) == 0
+    (run,) = json.loads((out / "results.json").read_text())["runs"]
+    assert run["continued"] and run["status"] == "finished" and run["summary"]["frames"] == 4000
+    assert (folder / "summary.json").is_file() and not partial.exists()
+
+
+def test_a_failed_run_is_recorded_and_counted(tmp_path, capsys):
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    (configs / "maze_elm.yaml").write_text(RECIPES["maze_elm"].replace("size: 5", "size: 1") + TINY)
+    out = tmp_path / "b"
+    assert main(["bench", "--configs", str(configs), "--task", "maze", "--models", "elm", "--seeds", "0",
+                 "--out", str(out)]) == 1
+    assert "maze_elm seed 0: FAILED (exit code 2" in capsys.readouterr().out
+    (run,) = json.loads((out / "results.json").read_text())["runs"]
+    assert run["status"] == "failed" and run["summary"] is None and run["probe"] is None
+    assert "| maze | elm | 0/1 (1 failed) | – |" in (out / "results.md").read_text()
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--recipes", "maze_elmo"], "unknown recipe 'maze_elmo'"),
+    (["--task", "maze", "--models", "elm,foo"], "unknown model 'foo'"),
+    (["--configs", "recipes/configs", "--task", "cartpole", "--models", "elm,helm"],
+     "no recipe cartpole_helm.yaml in recipes/configs; recipes of cartpole: cartpole_elm"),
+    (["--task", "mars", "--models", "elm"], "unknown task 'mars'"),
+    (["--recipes", "maze_elm", "--seeds", "0-x"], "--seeds must be like 0-4 or 0,2,5 (non-negative integers), got '0-x'"),
+    (["--recipes", "maze_elm", "--seeds", "3-1"], "'3-1' runs backwards"),
+    (["--recipes", "maze_elm", "--seeds", "0,0"], "repeats seed(s) [0]"),
+    (["--recipes", "maze_elm", "--jobs", "0"], "--jobs must be >= 1, got 0"),
+    (["--recipes", "maze_elm", "--set", "framez=3"], "unknown config key 'framez'"),
+    (["--recipes", "maze_elm", "--set", "frames=-3"], "frames must be >= 1, got -3"),
+    (["--task", "maze"], "--task maze needs --models"),
+    ([], "either --recipes NAME,... or --task TASK --models MODEL,..."),
+])
+def test_bad_input_exits_2_with_one_line_naming_the_value(configs, tmp_path, capsys, args, message):
+    out = tmp_path / "b"
+    assert main(["bench", "--configs", str(configs), "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert not out.exists()
+
+
+def test_render_of_a_folder_without_results(tmp_path, capsys):
+    assert main(["bench", "--render", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "no results.json in" in err and len(err.splitlines()) == 1
+
+
+# ------------------------------------------------------------------ pure: plan, stats, table
+def test_seeds_and_interleaved_order():
+    assert parse_seeds("0-4") == [0, 1, 2, 3, 4]
+    assert parse_seeds("2, 0-1,9") == [2, 0, 1, 9]
+    a, b = (load_recipe(n) for n in ("maze_elm", "maze_helm"))
+    assert [(r.name, s) for r, s in interleave([a, b], [3, 4])] == [
+        ("maze_elm", 3), ("maze_helm", 3), ("maze_elm", 4), ("maze_helm", 4)]
+    assert (a.task, a.model) == ("maze", "elm")
+    chelm = load_recipe("object_sorting_chelm")
+    assert chelm.task == "object_sorting" and chelm.trunk == "results/trunks/digits_c16-32_32px.pt"
+
+
+def test_stats():
+    assert median_iqr([4.0, 1.0, 3.0, 2.0]) == (2.5, 1.75, 3.25)
+    m, h = mean_ci([1.0, 2.0, 3.0])
+    assert m == 2.0 and h == pytest.approx(4.303 * 1.0 / math.sqrt(3))
+
+
+def _run(recipe, seed, *, solve_s=None, solve_f=None, train_s=100.0, frames=10000, ret=1.0, success=1.0,
+         probe=None):
+    task, model = recipe.rsplit("_", 1)
+    summary = {"seed": seed, "frames": frames, "train_seconds": train_s, "eval_return_mean": ret,
+               "eval_success_rate": success, "solve_seconds": solve_s, "solve_frames": solve_f}
+    return {"recipe": recipe, "task": task, "model": model, "seed": seed, "status": "finished",
+            "summary": summary, "wall_seconds": train_s + 5, "peak_rss_mb": 300.0 + seed,
+            "probe": probe or {"latency_ms_median": 0.2, "latency_ms_p99": 0.5, "q_rmse": None,
+                               "optimal_action_rate": None}}
+
+
+def _results(runs, pretrain=None):
+    names = list(dict.fromkeys(r["recipe"] for r in runs))
+    recipes = [{"name": n, "task": n.rsplit("_", 1)[0], "model": n.rsplit("_", 1)[1],
+                "pretrain_seconds": (pretrain or {}).get(n, 0.0)} for n in names]
+    return {"date": "2026-12-13T12:00:00+00:00", "command": "torchrl-elm bench --task maze", "resumed": [],
+            "machine": {"cpu": "EPYC", "logical_cpus": 2, "torch": "2.13", "python": "3.11", "jobs": 2},
+            "recipes": recipes, "runs": runs}
+
+
+def _cells(results, task, model):
+    for line in table_lines(results)[2:]:
+        cells = [c.strip() for c in line.split("|")[1:-1]]
+        if cells[:2] == [task, model]:
+            return cells
+    raise AssertionError(f"no row {task} {model}")
+
+
+def test_speedup_is_dqn_median_over_this_median_with_pretraining_counted():
+    oracle = {"latency_ms_median": 0.1, "latency_ms_p99": 0.4, "q_rmse": 0.2, "optimal_action_rate": 0.9}
+    runs = [
+        _run("maze_chelm", 0, solve_s=4.0, solve_f=2000, probe=oracle),
+        _run("maze_chelm", 1, solve_s=6.0, solve_f=4000, probe=oracle | {"q_rmse": 0.4, "optimal_action_rate": 0.7}),
+        _run("maze_chelm", 2, solve_s=None, solve_f=None, ret=0.5, success=0.5, probe=oracle),
+        _run("maze_dqn", 0, solve_s=100.0, solve_f=30000),
+        _run("maze_dqn", 1, solve_s=140.0, solve_f=50000),
+    ]
+    results = _results(runs, pretrain={"maze_chelm": 5.0})
+    chelm, dqn = rows(results)
+    assert chelm["solved"] == 2 and chelm["solve_seconds"] == (10.0, 9.5, 10.5)  # 4 + 5 and 6 + 5 s
+    assert chelm["solve_frames"] == (3000.0, 2500.0, 3500.0)
+    assert speedup(chelm, dqn, "seconds") == {"ratio": 12.0, "lower_bound": False}  # 120 / 10
+    assert speedup(chelm, dqn, "frames") == {"ratio": 40000 / 3000, "lower_bound": False}
+    assert speedup(dqn, dqn, "seconds") == {"ratio": 1.0, "lower_bound": False}
+    cells = _cells(results, "maze", "chelm")
+    assert cells[2:5] == ["2/3", "10.0 (9.5–10.5) [incl. 5.0 s pre-training]", "3000 (2500–3500)"]
+    assert cells[5] == f"0.83 ± {4.303 * 0.2886751 / math.sqrt(3):.2f}"  # mean of 1, 1, 0.5 and its t CI
+    assert cells[7:13] == ["12×", "13×", "0.267", "0.83", "0.100 / 0.400", "302"]  # Q means over 3 seeds
+    assert _cells(results, "maze", "dqn")[7:9] == ["1×", "1×"]
+
+
+def test_speedup_is_a_lower_bound_when_dqn_solved_nothing():
+    runs = [_run("slide_elm", 0, solve_s=2.0, solve_f=1000),
+            _run("slide_dqn", 0, train_s=50.0, frames=20000, ret=0.1),
+            _run("slide_dqn", 1, train_s=70.0, frames=20000, ret=0.2)]
+    results = _results(runs)
+    elm, dqn = rows(results)
+    assert speedup(elm, dqn, "seconds") == {"ratio": 30.0, "lower_bound": True}  # median(50, 70) / 2
+    assert _cells(results, "slide", "elm")[7:9] == ["> 30×", "> 20×"]
+    assert _cells(results, "slide", "dqn")[2:5] == ["0/2", "–", "–"]
+    assert _cells(results, "slide", "dqn")[7:9] == ["–", "–"]  # it solved nothing itself
+
+
+def test_no_speedup_without_a_dqn_row_or_a_solved_seed():
+    runs = [_run("cartpole_elm", 0, solve_s=3.0, solve_f=2000, success=None),
+            _run("maze_elm", 0), _run("maze_dqn", 0, solve_s=10.0, solve_f=5000)]
+    results = _results(runs)
+    cartpole, maze, _ = rows(results)
+    assert speedup(cartpole, None, "seconds") is None
+    assert speedup(maze, rows(results)[2], "frames") is None  # maze_elm solved no seed
+    assert _cells(results, "cartpole", "elm")[6:9] == ["–", "–", "–"]  # no success reported, no DQN row
+    assert _cells(results, "maze", "elm")[7:9] == ["–", "–"]
+    text = render_markdown(results)
+    assert text.startswith("# torchrl-elm bench\n") and "Command: `torchrl-elm bench --task maze`" in text
+    assert "Machine: EPYC (2 logical CPUs), torch 2.13" in text and "lower bound" in text
