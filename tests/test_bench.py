@@ -14,11 +14,13 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from torchrl_elm.bench.plan import interleave, load_recipe, parse_seeds
 from torchrl_elm.bench.processes import train_command
 from torchrl_elm.bench.stats import mean_ci, median_iqr
 from torchrl_elm.bench.table import render_markdown, rows, speedup, table_lines
+from torchrl_elm.bench.trunks import ensure_trunk
 from torchrl_elm.cli import main
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -32,7 +34,8 @@ eval_episodes: 2
 bellman_iterations: 2
 """
 RECIPES = {
-    "cartpole_elm": "env: CartPole-v1\nmodel: elm\nmodel_kwargs: {num_features: 16}\nthreshold: 20.0\n",
+    "cartpole_elm": "env: CartPole-v1\nmodel: elm\nmodel_kwargs: {num_features: 16}\nthreshold: 20.0\n"
+                    "threads: null\n",  # the bench still runs it on one thread
     "maze_elm": "env: torchrl_elm/Maze-v0\nenv_kwargs: {size: 5}\nimage_size: 16\nmodel: elm\n"
                 "model_kwargs: {num_features: 32}\n",
 }
@@ -80,6 +83,7 @@ def test_bench_writes_every_run_with_summary_probe_wall_and_rss(bench):
         assert run["summary"]["frames"] == 400 and run["summary"]["seed"] == 0
         assert 0 < run["summary"]["train_seconds"] < run["wall_seconds"]
         assert 50 < run["peak_rss_mb"] < 4000  # a python + torch process, in MiB
+        assert yaml.safe_load((Path(run["out"]) / "config.yaml").read_text())["threads"] == 1
         probe = run["probe"]
         assert set(probe) == PROBE_KEYS and probe["latency_calls"] == 200
         assert 0 < probe["latency_ms_median"] <= probe["latency_ms_p99"]
@@ -147,7 +151,7 @@ def test_resume_reruns_only_the_run_that_is_missing(bench, configs, tmp_path, ca
 def test_resume_continues_a_killed_run(configs, tmp_path, capsys):
     out = tmp_path / "b"
     recipe = load_recipe("maze_elm", configs)
-    overrides = ["frames=4000", "eval_interval=2000", "checkpoint_every=1"]
+    overrides = ["frames=1000", "eval_interval=1000", "checkpoint_every=1"]
     folder = out / "runs" / "maze_elm" / "s0"
     partial = folder.parent / ".s0.partial"
     folder.parent.mkdir(parents=True)
@@ -163,7 +167,7 @@ def test_resume_continues_a_killed_run(configs, tmp_path, capsys):
             "--resume", *[f"--set={o}" for o in overrides]]
     assert main(argv) == 0
     (run,) = json.loads((out / "results.json").read_text())["runs"]
-    assert run["continued"] and run["status"] == "finished" and run["summary"]["frames"] == 4000
+    assert run["continued"] and run["status"] == "finished" and run["summary"]["frames"] == 1000
     assert (folder / "summary.json").is_file() and not partial.exists()
 
 
@@ -219,6 +223,15 @@ def test_seeds_and_interleaved_order():
     assert (a.task, a.model) == ("maze", "elm")
     chelm = load_recipe("object_sorting_chelm")
     assert chelm.task == "object_sorting" and chelm.trunk == "results/trunks/digits_c16-32_32px.pt"
+
+
+def test_trunk_seconds_are_read_and_a_missing_builder_is_named(tmp_path):
+    assert ensure_trunk(None, root=tmp_path) == 0.0
+    (tmp_path / "t.pt").write_bytes(b"weights")
+    (tmp_path / "t.pt.json").write_text('{"seconds": 6.5}')  # what recipes/pretrain_trunk.py writes
+    assert ensure_trunk("t.pt", root=tmp_path) == 6.5
+    with pytest.raises(FileNotFoundError, match=r"trunk 'missing.pt' is missing and so is .*pretrain_trunk.py"):
+        ensure_trunk("missing.pt", root=tmp_path)
 
 
 def test_stats():

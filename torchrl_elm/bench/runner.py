@@ -105,7 +105,8 @@ def run_one(recipe: Recipe, seed: int, spec: BenchSpec) -> dict[str, Any]:
     folder = Path(record["out"])
     partial = folder.parent / f".{folder.name}.partial"
     continued = spec.resume and partial.is_dir()
-    cmd = resume_command(folder) if continued else train_command(recipe.config, seed, folder, spec.overrides)
+    overrides = ["threads=1", *spec.overrides]  # one core per run, whatever the recipe says
+    cmd = resume_command(folder) if continued else train_command(recipe.config, seed, folder, overrides)
     measured = run_measured(cmd, cwd=spec.root, log_path=folder.parent / f"{folder.name}.{LOG_NAME}")
     record |= {"exit_code": measured.exit_code, "continued": continued, "wall_seconds": measured.wall_seconds,
                "peak_rss_mb": measured.peak_rss_mb}
@@ -128,7 +129,8 @@ def _reused(recipe: Recipe, seed: int, out: Path, previous: dict[str, Any] | Non
     return _record(recipe, seed, out) | {"status": "finished", "summary": summary, "reused": True}
 
 
-def progress_line(record: dict[str, Any], done: int, total: int, eta_seconds: float | None) -> str:
+def progress_line(record: dict[str, Any], done: int, total: int, eta_seconds: float | None,
+                  pretrain_seconds: float = 0.0) -> str:
     """One line about a finished run, for the CLI's progress display.
 
     Examples:
@@ -136,6 +138,8 @@ def progress_line(record: dict[str, Any], done: int, total: int, eta_seconds: fl
         ...      "summary": {"solve_frames": 5000, "solve_seconds": 4.2, "eval_return_mean": 1.0, "frames": 8000}}
         >>> progress_line(r, 1, 4, 27.0)
         'maze_elm seed 0: solved at 5000 frames / 4.2 s, final return 1.00, wall 9.0 s [1/4 done, ETA 27 s]'
+        >>> progress_line(r, 4, 4, None, pretrain_seconds=6.0).split(", final")[0]
+        'maze_elm seed 0: solved at 5000 frames / 4.2 s (+ 6.0 s pre-training)'
     """
     head = f"{record['recipe']} seed {record['seed']}: "
     eta = "" if eta_seconds is None else f", ETA {eta_seconds:.0f} s"
@@ -143,8 +147,9 @@ def progress_line(record: dict[str, Any], done: int, total: int, eta_seconds: fl
     if record["status"] != "finished":
         return head + f"FAILED (exit code {record['exit_code']}, see {record['out']}.{LOG_NAME})" + tail
     s = record["summary"]
-    solved = (f"solved at {s['solve_frames']} frames / {s['solve_seconds']:.1f} s" if s.get("solve_frames") is not None
-              else f"not solved in {s['frames']} frames")
+    pre = f" (+ {pretrain_seconds:.1f} s pre-training)" if pretrain_seconds else ""
+    solved = (f"solved at {s['solve_frames']} frames / {s['solve_seconds']:.1f} s{pre}"
+              if s.get("solve_frames") is not None else f"not solved in {s['frames']} frames")
     how = "already finished" if record["reused"] else f"wall {record['wall_seconds']:.1f} s"
     return head + f"{solved}, final return {s['eval_return_mean']:.2f}, {how}" + tail
 
@@ -169,9 +174,9 @@ def run_bench(spec: BenchSpec, *, on_run: Callable[[str], None] | None = None) -
             existing ``results.json`` without ``resume`` — before anything runs.
     """
     previous = _check(spec)
+    pretrain = {r.name: ensure_trunk(r.trunk, root=spec.root) for r in spec.recipes}
     out = Path(spec.out)
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    pretrain = {r.name: ensure_trunk(r.trunk, root=spec.root) for r in spec.recipes}
     now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     results: dict[str, Any] = {
         "schema_version": SCHEMA_VERSION,
@@ -195,17 +200,22 @@ def run_bench(spec: BenchSpec, *, on_run: Callable[[str], None] | None = None) -
     todo = [(r, s) for r, s in plan if (r.name, s) not in records]
     walls: list[float] = []
     with ThreadPoolExecutor(max_workers=spec.jobs) as pool:
-        futures = {pool.submit(run_one, r, s, spec): (r, s) for r, s in todo}
-        for future in as_completed(futures):
-            record = future.result()
-            records[(record["recipe"], record["seed"])] = record
-            results["runs"] = _order(records, plan)
-            _write(out, results)
-            walls.append(record["wall_seconds"])
-            left = len(plan) - len(records)
-            eta = statistics.fmean(walls) * -(-left // spec.jobs) if left else None
-            if on_run is not None:
-                on_run(progress_line(record, len(records), len(plan), eta))
+        futures = [pool.submit(run_one, r, s, spec) for r, s in todo]  # in plan order: FIFO starts interleaved
+        try:
+            for future in as_completed(futures):
+                record = future.result()
+                records[(record["recipe"], record["seed"])] = record
+                results["runs"] = _order(records, plan)
+                _write(out, results)
+                walls.append(record["wall_seconds"])
+                left = len(plan) - len(records)
+                eta = statistics.fmean(walls) * -(-left // spec.jobs) if left else None
+                if on_run is not None:
+                    on_run(progress_line(record, len(records), len(plan), eta, pretrain[record["recipe"]]))
+        except BaseException:  # Ctrl-C: start no further run (those in flight checkpoint on their SIGINT)
+            for future in futures:
+                future.cancel()
+            raise
     for record in _order(records, plan):
         if record["status"] == "finished" and record["probe"] is None:
             record["probe"] = _probe(record)
