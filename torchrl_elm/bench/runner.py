@@ -33,12 +33,12 @@ from torchrl_elm.bench.processes import resume_command, run_measured, train_comm
 from torchrl_elm.bench.trunks import ensure_trunk
 from torchrl_elm.config import ConfigError, load_config
 from torchrl_elm.machine import machine_info
+from torchrl_elm.run_folder import SUMMARY_NAME, RunFolder
 
 log = logging.getLogger(__name__)
 
 RESULTS_NAME = "results.json"
 SCHEMA_VERSION = 1
-SUMMARY_NAME = "summary.json"
 LOG_NAME = "train.log"
 
 
@@ -103,8 +103,7 @@ def run_one(recipe: Recipe, seed: int, spec: BenchSpec) -> dict[str, Any]:
     """Trains one recipe × seed (or continues its killed run) and returns its record."""
     record = _record(recipe, seed, spec.out)
     folder = Path(record["out"])
-    partial = folder.parent / f".{folder.name}.partial"
-    continued = spec.resume and partial.is_dir()
+    continued = spec.resume and RunFolder(folder).resume_dir is not None  # a killed run's staging folder
     overrides = ["threads=1", *spec.overrides]  # one core per run, whatever the recipe says
     cmd = resume_command(folder) if continued else train_command(recipe.config, seed, folder, overrides)
     measured = run_measured(cmd, cwd=spec.root, log_path=folder.parent / f"{folder.name}.{LOG_NAME}")
