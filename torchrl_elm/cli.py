@@ -154,8 +154,9 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
-    from torchrl_elm.bench import BenchSpec, render, run_bench
     from torchrl_elm.bench.plan import load_recipe, parse_list, parse_seeds, task_recipes
+    from torchrl_elm.bench.report import render
+    from torchrl_elm.bench.runner import BenchSpec, run_bench
 
     if args.render is not None:
         given = [f"--{n}" for n in ("task", "models", "recipes", "out") if getattr(args, n) is not None]
