@@ -29,7 +29,7 @@ from pathlib import Path
 
 from torchrl_elm import __version__
 from torchrl_elm.bench.plan import DEFAULT_CONFIGS
-from torchrl_elm.config import ConfigError, TrainConfig, load_config, parse_override
+from torchrl_elm.config import ConfigError, TrainConfig, load_config
 from torchrl_elm.errors import NumericalFailure, TrainingFailed, TrainingInterrupted, resume_hint
 from torchrl_elm.models import MODELS
 
@@ -178,8 +178,6 @@ def _bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
         if args.models is not None:
             raise ConfigError("--models goes with --task; with --recipes name the recipes themselves")
         recipes = [load_recipe(n, args.configs) for n in parse_list(args.recipes, "--recipes")]
-    for item in args.overrides:
-        parse_override(item)
     spec = BenchSpec(recipes, parse_seeds(args.seeds), Path(args.out), jobs=args.jobs, overrides=args.overrides,
                      resume=args.resume, command=shlex.join(["torchrl-elm", *argv]))
     results = run_bench(spec, on_run=lambda line: print(line, flush=True))
