@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from torchrl_elm.bench.headline import END, START, headline_lines, replace_block
 from torchrl_elm.bench.plan import interleave, load_recipe, parse_seeds
 from torchrl_elm.bench.processes import train_command
 from torchrl_elm.bench.stats import mean_ci, median_iqr
@@ -188,7 +189,7 @@ def test_a_failed_run_is_recorded_and_counted(tmp_path, capsys):
     (["--recipes", "maze_elmo"], "unknown recipe 'maze_elmo'"),
     (["--task", "maze", "--models", "elm,foo"], "unknown model 'foo'"),
     (["--configs", "recipes/configs", "--task", "cartpole", "--models", "elm,helm"],
-     "no recipe cartpole_helm.yaml in recipes/configs; recipes of cartpole: cartpole_elm"),
+     "no recipe cartpole_helm.yaml in recipes/configs; recipes of cartpole: cartpole_dqn, cartpole_elm"),
     (["--task", "mars", "--models", "elm"], "unknown task 'mars'"),
     (["--recipes", "maze_elm", "--seeds", "0-x"], "--seeds must be like 0-4 or 0,2,5 (non-negative integers), got '0-x'"),
     (["--recipes", "maze_elm", "--seeds", "3-1"], "'3-1' runs backwards"),
@@ -323,3 +324,26 @@ def test_no_speedup_without_a_dqn_row_or_a_solved_seed():
     text = render_markdown(results)
     assert text.startswith("# torchrl-elm bench\n") and "Command: `torchrl-elm bench --task maze`" in text
     assert "Machine: EPYC (2 logical CPUs), torch 2.13" in text and "lower bound" in text
+
+
+def test_the_headline_picks_the_fastest_elm_and_judges_the_claim():
+    runs = [_run("maze_helm", s, solve_s=10.0 + s, solve_f=5000) for s in range(3)]
+    runs += [_run("maze_lrf", s, solve_s=5.0, solve_f=4000) if s else _run("maze_lrf", s) for s in range(3)]
+    runs += [_run("maze_elm", 0, solve_s=1.0, solve_f=1000), _run("maze_elm", 1), _run("maze_elm", 2)]  # 1/3
+    runs += [_run("maze_dqn", s, solve_s=200.0, solve_f=40000) for s in range(3)]
+    runs += [_run("sorting_lrf", 0, solve_s=2.0, solve_f=500), _run("sorting_dqn", 0, solve_s=3.0, solve_f=2000)]
+    lines = headline_lines([_results(runs)])
+    maze = [c.strip() for c in lines[2].split("|")[1:-1]]
+    assert maze[:3] == ["maze", "lrf", "2/3"]  # elm is faster but solved 1 of 3 seeds: not counted
+    assert maze[8] == "40× / 10×" and maze[10] == "yes (40×)"
+    sorting = [c.strip() for c in lines[3].split("|")[1:-1]]
+    assert sorting[10] == "no: 1.5×"
+    worse = [_run("maze_lrf", 0, solve_s=1.0, solve_f=500, success=0.5), _run("maze_dqn", 0, solve_s=90.0, solve_f=9000)]
+    assert headline_lines([_results(worse)])[2].endswith("| no: final success 0.50 vs DQN's 1.00 |")
+
+
+def test_the_headline_block_replaces_only_its_markers():
+    text = f"intro\n{START}\nold table\n{END}\nrest\n"
+    assert replace_block(text, "new\n") == f"intro\n{START}\nnew\n{END}\nrest\n"
+    with pytest.raises(ValueError, match="has no"):
+        replace_block("no markers", "new")

@@ -4,11 +4,11 @@ image_size: 32
 model: lrf
 model_kwargs: {num_maps: 16, filter_size: 5, pool_size: 3, pool_stride: 3}
 ridge: 0.001
-frames_per_batch: 1000
+frames_per_batch: 500
 num_envs: 20
 bellman_iterations: 1
-init_random_frames: 4000
-encoder_fit_frames: 4000
+init_random_frames: 500  # a recognition task: the encoder needs few frames (recipes/README.md)
+encoder_fit_frames: 500
 eval_interval: 1000
 eval_first: 250  # geometric start, the same for every model of the task (BENCHMARKS.md)
 eval_episodes: 20
