@@ -126,8 +126,11 @@ def wandb_mode() -> str:
     The login is looked up with ``wandb.login(prompt=False, verify=False)``: no prompt, no network.
 
     Examples:
-        >>> os.environ.get("WANDB_MODE") == "offline" and wandb_mode() == "offline"  # tests run offline
-        True
+        >>> saved = os.environ.get("WANDB_MODE")
+        >>> os.environ["WANDB_MODE"] = "offline"
+        >>> wandb_mode()
+        'offline'
+        >>> _ = os.environ.pop("WANDB_MODE") if saved is None else os.environ.update(WANDB_MODE=saved)
     """
     mode = os.environ.get("WANDB_MODE")
     if mode:

@@ -15,10 +15,11 @@ from torchrl_elm.config import TrainConfig
 from torchrl_elm.divergence import Diverged, numerical_failure
 from torchrl_elm.errors import NumericalFailure, one_line
 from torchrl_elm.gram_replay import GramTrackedReplay
+from torchrl_elm.learners.saved_agent import SavedAgent
 from torchrl_elm.pipeline import Agent, make_agent
 
 
-class ClosedFormLearner:
+class ClosedFormLearner(SavedAgent):
     """The encoder is fitted (no gradients) on the warm-up frames and frozen; ``update`` solves β.
 
     Each transition is encoded once, as it is stored: the replay holds features instead of
@@ -32,9 +33,9 @@ class ClosedFormLearner:
         >>> cfg = load_config(env="CartPole-v1", model="elm", model_kwargs={"num_features": 16})
         >>> env = make_env(cfg, seed=0)
         >>> learner = ClosedFormLearner(cfg, env)
-        >>> learner.warm_up(env.rollout(50))
-        >>> sorted(learner.update())[:2]
-        ['bellman_rounds', 'td_error_rmse']
+        >>> _ = learner.warm_up(env.rollout(50))
+        >>> {"td_error_rmse", "bellman_rounds"} <= set(learner.update())
+        True
     """
 
     update_phase = "solve"
@@ -93,14 +94,6 @@ class ClosedFormLearner:
     def failure(self, cause: str, **where: Any) -> NumericalFailure:
         """The NumericalFailure of a :class:`Diverged` ``cause``, with the conditioning and the settings to change."""
         return numerical_failure(cause, self.agent.head, self.cfg, **where)
-
-    def state_dict(self) -> dict[str, Any]:
-        """β, target β, statistics, encoder buffers and ε: what evaluating the agent needs."""
-        return {"loss": self.agent.loss.state_dict(), "exploration": self.agent.exploration.state_dict()}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.agent.loss.load_state_dict(state["loss"])
-        self.agent.exploration.load_state_dict(state["exploration"])
 
     def resume_state(self) -> dict[str, Any]:
         """Nothing besides :meth:`state_dict` and the buffer: the Gram comes with the loss's state."""

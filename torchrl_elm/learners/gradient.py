@@ -15,10 +15,11 @@ from torchrl.objectives import HardUpdate, SoftUpdate
 from torchrl_elm.config import TrainConfig
 from torchrl_elm.divergence import Diverged
 from torchrl_elm.errors import NumericalFailure
+from torchrl_elm.learners.saved_agent import SavedAgent
 from torchrl_elm.pipeline import DQNAgent, make_agent
 
 
-class GradientLearner:
+class GradientLearner(SavedAgent):
     """Double (or plain) DQN as TorchRL's examples write it, behind the learner interface.
 
     After every batch, ``updates_per_batch`` gradient steps: a uniform sample of ``batch_size``
@@ -92,14 +93,6 @@ class GradientLearner:
         advice = (f"lower lr (now {self.cfg.lr:g}) or clip the gradients (max_grad_norm, now "
                   f"{self.cfg.max_grad_norm})")
         return NumericalFailure(f"numerical failure at {where['frames']} frames: {cause}; {advice}", **where)
-
-    def state_dict(self) -> dict[str, Any]:
-        """The value and target networks' weights and ε: what evaluating the agent needs."""
-        return {"loss": self.agent.loss.state_dict(), "exploration": self.agent.exploration.state_dict()}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.agent.loss.load_state_dict(state["loss"])
-        self.agent.exploration.load_state_dict(state["exploration"])
 
     def resume_state(self) -> dict[str, Any]:
         """Adam's moments, the gradient-step count and the hard updater's counter."""
