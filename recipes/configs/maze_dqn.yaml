@@ -1,6 +1,7 @@
 # DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
-# settings, image size and evaluation protocol as this task's ELM recipes. The settings are the
-# sweep's pick (recipes/results/dqn_sweep/), see recipes/README.md.
+# settings, image size and evaluation protocol as this task's ELM recipes.
+# Tuned on the maze sweep (lr x updates per batch x network, seed 0, 40k frames), see
+# recipes/results/dqn_sweep/maze.md.
 env: torchrl_elm/Maze-v0
 env_kwargs: {}
 image_size: 32
@@ -23,4 +24,4 @@ stop_on_solve: true
 stop_streak: 3
 gamma: 0.95
 eps_frames: 10000
-frames: 60000
+frames: 40000

@@ -1,17 +1,18 @@
 # DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
-# settings, image size and evaluation protocol as this task's ELM recipes. The settings are the
-# sweep's pick (recipes/results/dqn_sweep/), see recipes/README.md.
+# settings, image size and evaluation protocol as this task's ELM recipes.
+# Tuned: the pick of the object-sorting sweep (the other recognition task; no sweep of its own
+# yet), recipes/results/dqn_sweep/object_sorting.md.
 env: torchrl_elm/RockPaperScissors-v0
 env_kwargs: {opponent: uniform}
 image_size: 32
 model: dqn
 model_kwargs: {channels: [32, 64], kernel_sizes: [5, 3], strides: [2, 2], hidden: [256]}
 double_dqn: true
-lr: 0.0005
+lr: 0.001
 batch_size: 64
 frames_per_batch: 200
 num_envs: 20  # as this task's ELM recipes: batched collection costs no frames
-updates_per_batch: 50
+updates_per_batch: 12
 target_update_interval: 250
 max_grad_norm: 10.0
 init_random_frames: 2000

@@ -1,6 +1,6 @@
 # DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
-# settings, image size and evaluation protocol as this task's ELM recipes. The settings are the
-# sweep's pick (recipes/results/dqn_sweep/), see recipes/README.md.
+# settings, image size and evaluation protocol as this task's ELM recipes.
+# The maze sweep's pick (the other navigation task; no sweep of its own yet).
 env: torchrl_elm/SlidePuzzle-v0
 env_kwargs: {scramble_depth: 6}
 image_size: 32
@@ -23,4 +23,4 @@ stop_on_solve: true
 stop_streak: 3
 gamma: 0.95
 eps_frames: 10000
-frames: 60000
+frames: 40000

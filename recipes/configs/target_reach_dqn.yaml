@@ -1,6 +1,6 @@
 # DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
-# settings, image size and evaluation protocol as this task's ELM recipes. The settings are the
-# sweep's pick (recipes/results/dqn_sweep/), see recipes/README.md.
+# settings, image size and evaluation protocol as this task's ELM recipes.
+# Not swept: the configured DQN of BENCHMARKS.md (Adam 5e-4, 50 updates per 200 frames).
 env: torchrl_elm/TargetReach-v0
 env_kwargs: {links: 2, joint_steps: 8, success_radius: 0.25, num_targets: 4, max_episode_steps: 20}
 image_size: 32
