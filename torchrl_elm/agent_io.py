@@ -9,12 +9,12 @@ from torchrl_elm.checkpoint import load_checkpoint
 from torchrl_elm.config import ConfigError, TrainConfig
 from torchrl_elm.errors import CheckpointError
 from torchrl_elm.evaluation import evaluate, final_eval_seeds
-from torchrl_elm.pipeline import Agent, make_agent, make_env, make_eval_env
+from torchrl_elm.pipeline import DQNAgent, ELMAgent, make_agent, make_env, make_eval_env
 from torchrl_elm.recording import record_episode
 from torchrl_elm.video import VIDEO_SUFFIXES, write_video
 
 
-def load_agent(path: str | Path) -> tuple[TrainConfig, Agent]:
+def load_agent(path: str | Path) -> tuple[TrainConfig, ELMAgent | DQNAgent]:
     """The config and agent (encoder buffers, β, target β, statistics, ε) of a checkpoint.
 
     Raises:
@@ -50,9 +50,23 @@ def evaluate_checkpoint(path: str | Path, *, episodes: int | None = None, video:
         >>> evaluate_checkpoint("runs/maze", episodes=5)  # doctest: +SKIP
         {'checkpoint': 'runs/maze', 'episodes': 5, 'return_mean': 0.95, ...}
     """
+    cfg, agent = load_agent(path)
+    return evaluate_agent(cfg, agent, episodes=episodes, video=video, name=str(path))
+
+
+def evaluate_agent(cfg: TrainConfig, agent: ELMAgent | DQNAgent, *, episodes: int | None = None,
+                   video: str | None = None, name: str | None = None) -> dict[str, Any]:
+    """:func:`evaluate_checkpoint` of an agent in memory (``name`` is reported as its ``checkpoint``).
+
+    Examples:
+        >>> cfg, agent = load_agent("runs/maze")  # doctest: +SKIP
+        >>> evaluate_agent(cfg, agent, episodes=5)["episodes"]  # doctest: +SKIP
+        5
+    """
     if video is not None and Path(video).suffix.lower() not in VIDEO_SUFFIXES:
         raise ValueError(f"video file must end in .gif or .mp4, got {video!r}")
-    cfg, agent = load_agent(path)
+    if episodes is not None and (isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1):
+        raise ValueError(f"episodes must be a positive int, got {episodes!r}")
     n = episodes or cfg.eval_episodes
     seeds = final_eval_seeds(cfg.seed, n)
     env = make_eval_env(cfg, seeds)
@@ -60,7 +74,7 @@ def evaluate_checkpoint(path: str | Path, *, episodes: int | None = None, video:
         result = evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key)
     finally:
         env.close()
-    out: dict[str, Any] = {"checkpoint": str(path), "env": cfg.env, "model": cfg.model, "episodes": n,
+    out: dict[str, Any] = {"checkpoint": name, "env": cfg.env, "model": cfg.model, "episodes": n,
                            **result.as_metrics(), "returns": result.returns}
     if video is not None:
         frames = record_episode(cfg, agent, seeds[0])

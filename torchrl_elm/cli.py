@@ -75,16 +75,19 @@ _RESUME_ALONE = ("env", "from_pixels", "obs_key", "model", "frames", "seed", "nu
 
 
 def _train(args: argparse.Namespace) -> int:
-    from torchrl_elm.train import resume, train
+    """Trains through :class:`torchrl_elm.Agent`, the Python API's code path."""
+    from torchrl_elm.agent import Agent
 
     if args.resume is not None:
         given = [f"--{name.replace('_', '-')}" for name in _RESUME_ALONE if getattr(args, name) is not None]
         given += ["--set"] if args.overrides else []
         if given:
             raise ConfigError(f"--resume continues the run with its own config: drop {', '.join(given)}")
-        summary = resume(args.resume)
+        agent = Agent.resume(args.resume)
     else:
-        summary = train(_config(args))
+        agent = Agent(_config(args))
+    with agent:
+        summary = agent.learn().summary
     print(json.dumps(summary, indent=2))
     print(f"results: {summary['out']}/summary.json, config.yaml, checkpoint.pt")
     return 0

@@ -349,3 +349,24 @@ def _read_yaml_file(file: Path) -> Any:
 def save_config(cfg: TrainConfig, path: str | Path) -> None:
     """Writes the fully resolved config as YAML."""
     Path(path).write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+
+
+RECIPES = Path(__file__).resolve().parents[1] / "recipes" / "configs"
+"""Where the recipes' YAML files live (the repository's ``recipes/configs``)."""
+
+
+def recipe_path(name: str) -> Path:
+    """The YAML file of the recipe ``name``: ``"maze_helm"`` → ``recipes/configs/maze_helm.yaml``.
+
+    Raises:
+        ConfigError: for an unknown name, listing the known ones.
+
+    Examples:
+        >>> recipe_path("cartpole_elm").name
+        'cartpole_elm.yaml'
+    """
+    path = RECIPES / f"{name}.yaml"
+    if not path.is_file():
+        known = sorted(p.stem for p in RECIPES.glob("*.yaml"))
+        raise ConfigError(f"unknown recipe {name!r}; known recipes: {', '.join(known) or 'none (no recipes folder)'}")
+    return path

@@ -217,7 +217,7 @@ class _CastAction(torch.nn.Module):
 
 
 @dataclass
-class Agent:
+class ELMAgent:
     """The pieces of an ELM Q-learning agent.
 
     ``actor`` is the QValueActor the loss solves; ``greedy`` is what evaluation runs and
@@ -248,7 +248,7 @@ class DQNAgent:
     obs_key: str
 
 
-def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent | DQNAgent:
+def make_agent(cfg: TrainConfig, env: EnvBase) -> ELMAgent | DQNAgent:
     """Encoder → LstsqHead in a QValueActor, ε-greedy exploration and the closed-form loss
     (for ``model: dqn``, the QNetwork in a QValueActor and TorchRL's ``DQNLoss``)."""
     key = observation_key(cfg, env)
@@ -277,7 +277,7 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> Agent | DQNAgent:
         decay=cfg.decay,
     )
     exploration, greedy, policy = _policies(cfg, env, actor, loss, action_spec)
-    return Agent(encoder, head, actor, exploration, greedy, policy, loss, key)
+    return ELMAgent(encoder, head, actor, exploration, greedy, policy, loss, key)
 
 
 def _make_dqn_agent(cfg: TrainConfig, env: EnvBase, key: str, in_shape: tuple[int, ...],

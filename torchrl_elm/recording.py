@@ -26,12 +26,12 @@ import numpy as np
 
 from torchrl_elm.config import TrainConfig
 from torchrl_elm.evaluation import evaluate
-from torchrl_elm.pipeline import Agent, make_env
+from torchrl_elm.pipeline import DQNAgent, ELMAgent, make_env
 
 log = logging.getLogger(__name__)
 
 
-def record_episode(cfg: TrainConfig, agent: Agent, seed: int) -> list[np.ndarray]:
+def record_episode(cfg: TrainConfig, agent: ELMAgent | DQNAgent, seed: int) -> list[np.ndarray]:
     """``(H, W, 3)`` uint8 frames of the greedy episode on ``seed``; [] when the env cannot render.
 
     Args:

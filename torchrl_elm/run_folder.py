@@ -190,11 +190,34 @@ class RunFolder:
             raise
         return self
 
-    def _start(self, cfg: TrainConfig) -> None:
+    def reopen_finished(self, cfg: TrainConfig, *, step: int) -> RunFolder:
+        """Reopens the finished run in the target to train it further (``cfg.frames`` is the new budget).
+
+        Like :meth:`open`, but the staging folder starts with copies (not links: the logger
+        appends to them) of the finished run's logs, and the logger goes on after ``step``.
+
+        Raises:
+            RunFolderError: when the target holds no finished run.
+        """
+        if not (self.folder / SUMMARY_NAME).is_file():
+            raise RunFolderError(f"no finished run in {str(self.target)!r} to train further")
+        self._lock.acquire()
+        try:
+            self._recover()
+            self._start(cfg, logs=self.folder / "logs")
+            self.logger = make_logger(cfg, self.path, name=self.name, resume_step=step)
+        except BaseException:
+            self._lock.release()
+            raise
+        return self
+
+    def _start(self, cfg: TrainConfig, *, logs: Path | None = None) -> None:
         if self.partial.exists():
             log.warning("discarding the unfinished run in %s (train --resume would have continued it)", self.partial)
             shutil.rmtree(self.partial)
         staging = Path(tempfile.mkdtemp(dir=self.parent, prefix=f".{self.name}.partial-", suffix=TEMP_SUFFIX))
+        if logs is not None and logs.is_dir():
+            shutil.copytree(logs, staging / "logs", symlinks=True)
         save_config(cfg, staging / CONFIG_NAME)
         os.rename(staging, self.partial)  # a .partial folder always holds its config
         fsync_dir(self.parent)

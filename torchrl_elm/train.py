@@ -1,54 +1,29 @@
-"""The training loop: Collector → replay buffer → the learner's update → greedy evaluation.
+"""Training runs: :func:`train` (one budget, then done), :func:`resume`, and the
+:class:`TrainingSession` both are built on, which :class:`torchrl_elm.Agent` keeps alive between
+``learn`` calls.
 
-Reads top to bottom like a CleanRL script, but every piece is a TorchRL object or a
-torchrl_elm module, built by :mod:`torchrl_elm.pipeline`; the learner (:mod:`torchrl_elm.learners`)
-is the closed-form solve of the ELM models or the gradient steps of the DQN baseline, so both
-run the same collector, evaluation schedule, checkpoints and summary. Everything that can reject the input
-(config, output folder, logger, env, model) is checked before the run folder is touched. A run
-works in the staging folder of :mod:`torchrl_elm.run_folder`, checkpoints there every
-``checkpoint_every`` solves and on SIGINT / SIGTERM (at a batch boundary), and replaces its
-``--out`` folder only when it has finished. :func:`resume` continues an unfinished run from its
-last checkpoint to the same summary (timings aside) as a run that was never stopped.
+Everything that can reject the input (config, output folder, logger, env, model) is checked
+before the run folder is touched; the loop itself is :class:`~torchrl_elm.training_loop.TrainingLoop`.
+:func:`resume` continues an unfinished run from its last checkpoint to the same summary
+(timings aside) as a run that was never stopped.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import logging
-import signal
-import time
 from pathlib import Path
 from typing import Any
 
 import torch
-from torchrl.collectors import Collector
 
-from torchrl_elm.checkpoint import rng_state, set_rng_state
 from torchrl_elm.config import ConfigError, TrainConfig
-from torchrl_elm.divergence import Diverged
-from torchrl_elm.errors import TrainingFailed, TrainingInterrupted, one_line
-from torchrl_elm.eval_schedule import EvalSchedule
-from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate, final_eval_seeds
-from torchrl_elm.learners import Learner, make_learner, warmup_frames
-from torchrl_elm.loggers import check_logger, log_metrics, log_video, takes_video
-from torchrl_elm.pipeline import Agent, DQNAgent, env_reward_threshold, make_env, make_eval_env
-from torchrl_elm.recording import record_episode
-from torchrl_elm.resume_state import (
-    collector_state,
-    replay_state,
-    restore_collector,
-    restore_replay,
-)
+from torchrl_elm.evaluation import eval_seeds
+from torchrl_elm.learners import make_learner, warmup_frames
+from torchrl_elm.loggers import check_logger
+from torchrl_elm.pipeline import make_env, make_eval_env
 from torchrl_elm.run_folder import RunFolder
-from torchrl_elm.stop_signals import StopRequest, stop_requests
-from torchrl_elm.timing import PhaseTimes, Stopwatch
-
-log = logging.getLogger(__name__)
-
-
-def resolved_threshold(cfg: TrainConfig) -> float | None:
-    """``cfg.threshold`` or the env spec's ``reward_threshold``."""
-    return cfg.threshold if cfg.threshold is not None else env_reward_threshold(cfg.env)
+from torchrl_elm.stop_signals import stop_requests
+from torchrl_elm.training_loop import TrainingLoop
 
 
 def _check_budget(cfg: TrainConfig, warmup: int) -> None:
@@ -63,245 +38,80 @@ def _check_budget(cfg: TrainConfig, warmup: int) -> None:
                           "(the warm-up frames or frames_per_batch)")
 
 
-def _evaluate(agent: Agent | DQNAgent, env, seeds: list[int]) -> EvalResult:
-    return evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key)
+class TrainingSession:
+    """A training run kept alive between its budgets: envs, learner, collector, counters.
 
+    Everything that can reject the input (config, output folder, logger, env, model) is checked
+    when it is built, before the run folder is touched. :meth:`train` runs the config's budget (or
+    continues the folder's unfinished run, with ``resume``); :meth:`extend` then goes on for more
+    frames with the same learner (replay, β or network, ε, frame counter, logs). Each call ends
+    with the run folder written (summary, config, checkpoint). :func:`train` and
+    :class:`torchrl_elm.Agent` are built on it.
 
+    Examples:
+        >>> from torchrl_elm.config import load_config
+        >>> cfg = load_config(env="CartPole-v1", model="elm", frames=600, out="/tmp/run", progress=False)
+        >>> session = TrainingSession(cfg)  # doctest: +SKIP
+        >>> session.train()["frames"], session.extend(500)["frames"]  # doctest: +SKIP
+        (600, 1100)
+        >>> session.close()  # doctest: +SKIP
+    """
 
-
-class _Run:
-    """One training run's state between the batches of its loop (what a checkpoint saves)."""
-
-    def __init__(self, cfg: TrainConfig, run: RunFolder, learner: Learner, env, eval_env, stop: StopRequest) -> None:
-        self.cfg, self.run, self.learner, self.env, self.eval_env, self.stop = cfg, run, learner, env, eval_env, stop
-        self.agent = learner.agent
-        self.periodic_seeds = eval_seeds(cfg.seed, cfg.eval_episodes)
-        self.schedule = EvalSchedule(interval=cfg.eval_interval, total_frames=cfg.frames,
-                                     threshold=resolved_threshold(cfg), stop_on_solve=cfg.stop_on_solve,
-                                     stop_streak=cfg.stop_streak, first=cfg.eval_first)
-        self.clock, self.times = Stopwatch(), PhaseTimes()
-        self.frames = self.batches = 0
-        self.episode_returns: list[float] = []
-        self.metrics: dict[str, float] = {}
-        self.collector: Collector | None = None
-        self.checkpoint_frames: int | None = None
-
-    # ------------------------------------------------------------------ the run, start to end
-    def execute(self) -> dict[str, Any]:
-        if self.run.finished_summary is not None:  # the run had finished; its replacement of --out was completed
-            return self.run.finished_summary
-        payload = self.run.resume_payload
-        if payload is not None and "summary" in payload:  # stopped while finishing: only the commit is left
-            self.run.finish(payload, payload["summary"])
-            return payload["summary"]
+    def __init__(self, cfg: TrainConfig, *, resume: bool = False) -> None:
+        _check_budget(cfg, warmup_frames(cfg))
+        self.folder = RunFolder(cfg.output_dir())
+        self.folder.check(resume=resume)
+        check_logger(cfg)
+        if cfg.threads is not None:
+            torch.set_num_threads(cfg.threads)
+        torch.manual_seed(cfg.seed)
+        self.resume, self.started = resume, False
+        self.env = make_env(cfg, seed=cfg.seed, num_envs=cfg.num_envs)
         try:
-            if payload is None:
-                self._warm_up()
-            else:
-                self._restore(payload)
-            if payload is not None or not (self.schedule.due(self.frames) and self._evaluate_and_stop()):
-                self._loop()
-            return self._finish()
-        except (TrainingFailed, TrainingInterrupted):
+            self.learner = make_learner(cfg, self.env)
+            self.eval_env = make_eval_env(cfg, eval_seeds(cfg.seed, cfg.eval_episodes))
+        except BaseException:
+            self.env.close()
             raise
-        except KeyboardInterrupt:  # a second signal: stop now, keep the last checkpoint
-            raise TrainingInterrupted(signal.SIGINT, checkpoint_frames=self.checkpoint_frames,
-                                      resume_dir=self._resume_dir()) from None
-        except Exception as err:
-            raise TrainingFailed(f"training failed at {self.frames} frames: {one_line(err)}", frames=self.frames,
-                                 checkpoint_frames=self.checkpoint_frames, resume_dir=self._resume_dir()) from err
-        finally:
-            if self.collector is not None:
-                self.collector.shutdown()
+        self._run = TrainingLoop(cfg, self.learner, self.env, self.eval_env)
 
-    def _resume_dir(self) -> str | None:
-        return str(self.run.target) if self.run.resume_dir else None
+    @property
+    def cfg(self) -> TrainConfig:
+        """The run's config; its ``frames`` is the budget of the last :meth:`train` / :meth:`extend`."""
+        return self._run.cfg
 
-    def _time_modules(self) -> None:
-        for phase, module in self.learner.timed_modules().items():  # their share, inside the phases
-            self.times.time_forward(module, phase)
+    @property
+    def frames(self) -> int:
+        """Env frames collected so far."""
+        return self._run.frames
 
-    def _warm_up(self) -> None:
-        """Uniform random frames, the learner's warm-up on them (the ELM's encoder fit), the first update.
+    def train(self, frames: int | None = None) -> dict[str, Any]:
+        """Runs the config's budget, or ``frames`` (or finishes the folder's unfinished run); the summary."""
+        if self.started:
+            raise RuntimeError("this session has trained already: extend(frames) goes on")
+        if frames is not None:
+            if self.resume:
+                raise ValueError(f"a resumed run finishes its own budget of {self.cfg.frames} frames, not "
+                                 f"frames={frames}: train it without frames, then extend it")
+            _check_budget(dataclasses.replace(self.cfg, frames=frames), warmup_frames(self.cfg))
+            self._run.set_budget(frames)
+        self.started = True
+        with self.folder.open(self.cfg, resume=self.resume) as run, stop_requests() as stop:
+            return self._run.execute(run, stop)
 
-        An evaluation due by then (``eval_first``) follows at once: a model is judged from its
-        first update on, and one that needs a longer warm-up pays for it.
-        """
-        cfg = self.cfg
-        self._time_modules()
-        self.clock.start()
-        with self.times.phase("warm_up"):
-            frames = warmup_frames(cfg)
-            collector = Collector(self.env, None, frames_per_batch=frames, total_frames=frames)  # None: random
-            batch = next(iter(collector))
-            collector.shutdown()
-            flat = self._guarded(self.learner.warm_up, batch)
-            self.frames = batch.numel()
-            tic = time.perf_counter()
-            self._update()
-        self._log_update(flat, time.perf_counter() - tic)
-        self.collector = self._collector(cfg.frames - self.frames)
+    def extend(self, frames: int) -> dict[str, Any]:
+        """Trains ``frames`` more frames (rounded up to whole batches) and rewrites the run folder; the summary."""
+        if not self.started:
+            raise RuntimeError("this session has not trained yet: call train() first")
+        self._run.set_budget(self.frames + frames)
+        with self.folder.reopen_finished(self.cfg, step=self.frames) as run, stop_requests() as stop:
+            return self._run.execute(run, stop, more=True)
 
-    def _collector(self, total_frames: int) -> Collector:
-        return Collector(self.env, self.agent.policy, frames_per_batch=self.cfg.frames_per_batch,
-                         total_frames=total_frames, auto_register_policy_transforms=True)
-
-    def _loop(self) -> None:
-        cfg, agent = self.cfg, self.agent
-        batches = iter(self.collector)
-        progress = _progress(cfg, self.frames)
-        try:
-            while True:
-                if self.stop.signum is not None:
-                    self._checkpoint()
-                    raise TrainingInterrupted(self.stop.signum, checkpoint_frames=self.checkpoint_frames,
-                                              resume_dir=self._resume_dir())
-                with self.times.phase("collect"):
-                    batch = next(batches, None)
-                if batch is None:
-                    break
-                with self.times.phase("store"):
-                    flat = self._guarded(self.learner.store, batch)
-                self.frames += flat.numel()
-                self.batches += 1
-                agent.exploration.step(flat.numel())
-                tic = time.perf_counter()
-                with self.times.phase(self.learner.update_phase):
-                    self._update()
-                train_metrics = self._log_update(flat, time.perf_counter() - tic)
-                progress.update(flat.numel())
-                progress.set_postfix(ret=train_metrics.get("train/episode_return", float("nan")),
-                                     eps=train_metrics["train/epsilon"])
-                if self.schedule.due(self.frames) and self._evaluate_and_stop():
-                    break
-                if cfg.checkpoint_every and self.batches % cfg.checkpoint_every == 0:
-                    self._checkpoint()
-        finally:
-            progress.close()
-
-    def _log_update(self, flat, update_seconds: float) -> dict[str, float]:
-        """Logs the update's metrics, ε, the clock and the finished episodes' returns at ``self.frames``."""
-        done = flat["next", "done"].squeeze(-1)
-        self.episode_returns += flat["next", "episode_reward"][done].squeeze(-1).tolist()
-        train_metrics = {f"train/{k}": v for k, v in self.metrics.items()}
-        train_metrics["train/epsilon"] = float(self.agent.exploration.eps)
-        train_metrics["time/update_seconds"] = update_seconds
-        train_metrics["time/train_seconds"] = self.clock.seconds
-        train_metrics["time/fps"] = self.frames / self.clock.seconds
-        if self.episode_returns:
-            last = self.episode_returns[-10:]
-            train_metrics["train/episode_return"] = sum(last) / len(last)
-        log_metrics(self.run.logger, train_metrics, self.frames)
-        return train_metrics
-
-    def _evaluate_and_stop(self) -> bool:
-        self.clock.pause()
-        with self.times.phase("eval"):
-            result = _evaluate(self.agent, self.eval_env, self.periodic_seeds)
-        log_metrics(self.run.logger, {f"eval/{k}": v for k, v in result.as_metrics().items()}, self.frames)
-        stop = self.schedule.record(self.frames, seconds=self.clock.seconds, score=result.return_mean)
-        if self.schedule.solve_frames == self.frames:
-            log.info("solved at %d frames, %.1f s", self.frames, self.clock.seconds)
-        self.clock.start()
-        return stop
-
-    def _finish(self) -> dict[str, Any]:
-        cfg, agent = self.cfg, self.agent
-        self.collector.shutdown()
-        self.clock.pause()
-        # The periodic evaluations picked the stopping point, so the reported figures come from a
-        # final evaluation on held-out seeds (``torchrl-elm eval`` replays the same seeds).
-        final_seeds = final_eval_seeds(cfg.seed, cfg.eval_episodes)
-        final_env = make_eval_env(cfg, final_seeds)
-        try:
-            final = _evaluate(agent, final_env, final_seeds)
-        finally:
-            final_env.close()
-        log_metrics(self.run.logger, {f"eval/final_{k}": v for k, v in final.as_metrics().items()}, self.frames)
-        if takes_video(self.run.logger):
-            log_video(self.run.logger, "eval/video", record_episode(cfg, agent, final_seeds[0]), self.frames)
-        summary = {
-            "env": cfg.env,
-            "model": cfg.model,
-            "seed": cfg.seed,
-            "frames": self.frames,
-            "num_envs": cfg.num_envs,
-            "train_seconds": self.clock.seconds,
-            "eval_episodes": cfg.eval_episodes,
-            "eval_return_mean": final.return_mean,
-            "eval_return_std": final.return_std,
-            "eval_success_rate": final.success_rate,
-            "threshold": self.schedule.threshold,
-            "solve_frames": self.schedule.solve_frames,
-            "solve_seconds": self.schedule.solve_seconds,
-            "final_td_error_rmse": self.metrics["td_error_rmse"],
-            "seconds": self.times.as_dict(),
-            "out": str(self.run.target),
-        }
-        self.run.finish({**self._payload(resume=False), "summary": summary}, summary)
-        return summary
-
-    # ------------------------------------------------------------------ numerics
-    def _guarded(self, step, *args):
-        """``step(*args)``, with a learner's :class:`Diverged` turned into the run's NumericalFailure."""
-        try:
-            return step(*args)
-        except Diverged as err:
-            raise self.learner.failure(str(err), frames=self.frames, checkpoint_frames=self.checkpoint_frames,
-                                       resume_dir=self._resume_dir()) from err
-
-    def _update(self) -> None:
-        self.metrics = self._guarded(self.learner.update)
-
-    # ------------------------------------------------------------------ checkpoints
-    def _checkpoint(self) -> None:
-        self.clock.pause()
-        with self.times.phase("checkpoint"):
-            self.run.checkpoint(self._payload(resume=True))
-        self.checkpoint_frames = self.frames
-        log.info("checkpoint at %d frames in %s", self.frames, self.run.path)
-        self.clock.start()
-
-    def _payload(self, *, resume: bool) -> dict[str, Any]:
-        payload: dict[str, Any] = {
-            "config": self.cfg.to_dict(),
-            **self.learner.state_dict(),
-            "frames": self.frames,
-            "rng": rng_state(),
-        }
-        if resume:
-            payload["resume"] = {
-                "learner": self.learner.resume_state(),
-                "replay": replay_state(self.learner.buffer),
-                "collector": collector_state(self.collector, self.env),
-                "collector_total_frames": int(self.collector.total_frames),
-                "batches": self.batches,
-                "episode_returns": torch.tensor(self.episode_returns, dtype=torch.float64),
-                "metrics": dict(self.metrics),
-                "schedule": dataclasses.asdict(self.schedule),
-                "train_seconds": self.clock.seconds,
-                "seconds": self.times.as_dict(),
-            }
-        return payload
-
-    def _restore(self, payload: dict[str, Any]) -> None:
-        self.learner.load_state_dict(payload)
-        state = payload["resume"]
-        self.learner.load_resume_state(state.get("learner", {}))
-        restore_replay(self.learner.buffer, state["replay"])
-        self.frames, self.batches = int(payload["frames"]), int(state["batches"])
-        self.episode_returns = state["episode_returns"].tolist()
-        self.metrics = dict(state["metrics"])
-        self.schedule = EvalSchedule(**state["schedule"])
-        self.clock.elapsed = float(state["train_seconds"])
-        self.times = PhaseTimes(state["seconds"])
-        self._time_modules()
-        self.collector = self._collector(int(state["collector_total_frames"]))
-        restore_collector(self.collector, self.env, state["collector"])
-        set_rng_state(payload["rng"])  # last: building the pieces above drew random numbers
-        self.checkpoint_frames = self.frames
-        log.info("resuming at %d frames from %s", self.frames, self.run.path)
-        self.clock.start()
+    def close(self) -> None:
+        """Shuts the collector down and closes the envs."""
+        self._run.close()
+        self.env.close()
+        self.eval_env.close()
 
 
 def train(cfg: TrainConfig, *, resume: bool = False) -> dict[str, Any]:
@@ -325,22 +135,11 @@ def train(cfg: TrainConfig, *, resume: bool = False) -> dict[str, Any]:
         >>> summary = train(load_config(env="CartPole-v1", model="elm", frames=600,  # doctest: +SKIP
         ...                             out="/tmp/run", progress=False))
     """
-    _check_budget(cfg, warmup_frames(cfg))
-    folder = RunFolder(cfg.output_dir())
-    folder.check(resume=resume)
-    check_logger(cfg)
-    if cfg.threads is not None:
-        torch.set_num_threads(cfg.threads)
-    torch.manual_seed(cfg.seed)
-    env = make_env(cfg, seed=cfg.seed, num_envs=cfg.num_envs)
-    learner = make_learner(cfg, env)
-    eval_env = make_eval_env(cfg, eval_seeds(cfg.seed, cfg.eval_episodes))
+    session = TrainingSession(cfg, resume=resume)
     try:
-        with folder.open(cfg, resume=resume) as run, stop_requests() as stop:  # after everything that can reject
-            return _Run(cfg, run, learner, env, eval_env, stop).execute()
+        return session.train()
     finally:
-        env.close()
-        eval_env.close()
+        session.close()
 
 
 def resume(out: str | Path, *, progress: bool | None = None) -> dict[str, Any]:
@@ -359,13 +158,10 @@ def resume(out: str | Path, *, progress: bool | None = None) -> dict[str, Any]:
     Examples:
         >>> summary = resume("runs/maze")  # doctest: +SKIP
     """
+    return train(resume_config(out, progress=progress), resume=True)
+
+
+def resume_config(out: str | Path, *, progress: bool | None = None) -> TrainConfig:
+    """The config of the unfinished run of run folder ``out`` (``progress`` as given, or as the run had it)."""
     cfg = RunFolder(out).saved_config()
-    if progress is not None:
-        cfg = dataclasses.replace(cfg, progress=progress)
-    return train(cfg, resume=True)
-
-
-def _progress(cfg: TrainConfig, initial: int):
-    from tqdm.auto import tqdm
-
-    return tqdm(total=cfg.frames, initial=initial, disable=not cfg.progress, unit="frame", dynamic_ncols=True)
+    return cfg if progress is None else dataclasses.replace(cfg, progress=progress)

@@ -21,6 +21,7 @@ from torchrl_elm.pipeline import make_agent, make_env
 from torchrl_elm.recording import record_episode
 from torchrl_elm.run_folder import RunFolder
 from torchrl_elm.train import train
+from torchrl_elm.training_loop import TrainingLoop
 
 DIVERGING = ["--set", "gamma=1", "--set", "ridge=1e-12", "--set", "bellman_iterations=200",
              "--set", "model_kwargs.num_features=64"]
@@ -77,12 +78,10 @@ def test_the_cli_reports_divergence_as_internal_and_keeps_the_finished_run(tmp_p
 
 
 def test_a_bug_mid_run_is_exit_1_with_its_traceback_and_the_checkpoint_kept(tmp_path, capsys, monkeypatch):
-    import torchrl_elm.train as training
-
     def broken(self):
         raise AttributeError("'EvalSchedule' object has no attribute 'oops'")
 
-    monkeypatch.setattr(training._Run, "_evaluate_and_stop", broken)
+    monkeypatch.setattr(TrainingLoop, "_evaluate_and_stop", broken)
     out = tmp_path / "run"
     code, _, err = run_cli(["train", *CARTPOLE, "--out", str(out), *TINY, "--set", "eval_interval=1000",
                             "--set", "checkpoint_every=1"], capsys)  # the only evaluation: at the end, 120 frames

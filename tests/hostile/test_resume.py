@@ -7,11 +7,11 @@ import signal
 import pytest
 import torch
 
-import torchrl_elm.train as training
 from tests.hostile.helpers import figures, siblings
 from torchrl_elm.config import load_config
 from torchrl_elm.errors import TrainingFailed, TrainingInterrupted
 from torchrl_elm.train import resume, train
+from torchrl_elm.training_loop import TrainingLoop
 
 TINY = ["progress=false", "frames=200", "frames_per_batch=40", "init_random_frames=40", "encoder_fit_frames=40",
         "eval_interval=80", "eval_episodes=2", "bellman_iterations=2"]
@@ -42,7 +42,7 @@ def _cfg(env, model, extra, out, **values):
 
 def _stop_after_solve(monkeypatch, n: int, how: str) -> None:
     """Stops the run after its n-th solve: a SIGINT request, or an exception (a crash)."""
-    real = training._Run._update
+    real = TrainingLoop._update
     calls = {"n": 0}
 
     def solve(self):
@@ -54,7 +54,7 @@ def _stop_after_solve(monkeypatch, n: int, how: str) -> None:
             else:
                 raise RuntimeError("power cut")
 
-    monkeypatch.setattr(training._Run, "_update", solve)
+    monkeypatch.setattr(TrainingLoop, "_update", solve)
 
 
 @pytest.mark.parametrize("name", list(SCENARIOS))
@@ -84,9 +84,10 @@ def test_resumed_csv_logs_equal_the_uninterrupted_ones(tmp_path, monkeypatch):
             train(_cfg("CartPole-v1", "elm", ["logger=csv"], tmp_path / "run"))
     resume(tmp_path / "run")
 
-    def scalars(run):
+    def scalars(run):  # all but the wall-clock series (time/*, eval/seconds)
         folder = tmp_path / run / "logs" / run / "scalars"
-        return {str(p.relative_to(folder)): p.read_text() for p in folder.rglob("*.csv") if p.parent.name != "time"}
+        return {str(p.relative_to(folder)): p.read_text() for p in folder.rglob("*.csv")
+                if p.parent.name != "time" and p.relative_to(folder).as_posix() != "eval/seconds.csv"}
 
     assert scalars("run") == scalars("ref") and len(scalars("ref")) >= 10
 
@@ -117,7 +118,7 @@ def test_a_run_stopped_while_finishing_only_commits(tmp_path, monkeypatch):
         with pytest.raises(TrainingFailed, match="No space left on device"):
             train(_cfg("CartPole-v1", "elm", [], tmp_path / "run"))
     calls = []
-    monkeypatch.setattr(training._Run, "_warm_up", lambda self: calls.append("trained again"))
+    monkeypatch.setattr(TrainingLoop, "_warm_up", lambda self: calls.append("trained again"))
     summary = resume(tmp_path / "run")
     assert calls == [] and summary["frames"] == 200 and figures(tmp_path / "run")["frames"] == 200
     assert siblings(tmp_path / "run") == []

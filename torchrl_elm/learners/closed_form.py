@@ -15,7 +15,7 @@ from torchrl_elm.config import TrainConfig
 from torchrl_elm.divergence import Diverged, numerical_failure
 from torchrl_elm.errors import NumericalFailure, one_line
 from torchrl_elm.gram_replay import GramTrackedReplay
-from torchrl_elm.pipeline import Agent, make_agent
+from torchrl_elm.pipeline import ELMAgent, make_agent
 
 
 class ClosedFormLearner:
@@ -42,7 +42,7 @@ class ClosedFormLearner:
 
     def __init__(self, cfg: TrainConfig, env: EnvBase) -> None:
         self.cfg = cfg
-        self.agent: Agent = make_agent(cfg, env)
+        self.agent: ELMAgent = make_agent(cfg, env)
         self.tracked = cfg.loss_mode == "fitted_q" and cfg.solve_sample_size is None
         if self.tracked:
             self._store = GramTrackedReplay(self.agent.loss, capacity=cfg.buffer_size)
