@@ -155,6 +155,16 @@ class Agent:
         return self._session.frames if self._session is not None else None
 
     @property
+    def parts(self) -> ELMAgent | DQNAgent:
+        """The TorchRL pieces: ``actor``, the ``greedy`` and exploring ``policy``, ``exploration``, ``loss``."""
+        return self._parts
+
+    @property
+    def replay_buffer(self):
+        """The learner's TorchRL replay buffer (None once the training envs are closed, or after :meth:`load`)."""
+        return self._session.learner.buffer if self._session is not None else None
+
+    @property
     def out(self) -> Path:
         """The run folder ``learn`` writes."""
         return self.config.output_dir()
