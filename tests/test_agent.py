@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import gymnasium
 import numpy as np
 import pytest
@@ -128,3 +131,17 @@ def test_bad_inputs_are_clear_errors(tmp_path):
         agent.predict(np.zeros(3, dtype=np.float32))
     with pytest.raises(ValueError, match=r"expected \(4,\) \(one observation\) or \(batch, 4\)"):
         agent.predict(torch.zeros(2, 2, 4))
+
+
+def test_the_readme_agent_example_is_five_lines_and_runs(tmp_path, monkeypatch):
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = text.split("## Python API: the agent object", 1)[1].split("\n## ", 1)[0]
+    (code,) = re.findall(r"```python\n(.*?)```", section, flags=re.S)
+    assert len([line for line in code.splitlines() if line.strip()]) == 5
+    assert code.count("frames=3000") == 1
+    small = {k: v for k, v in {**TINY, **ELM}.items() if k not in ("frames", "model")}  # a tiny run of the recipe
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {"small": small}
+    exec(compile(code.replace("frames=3000", "frames=200, **small"), "README.md", "exec"), namespace)
+    assert namespace["agent"].summary["frames"] == 1200 and namespace["action"].shape == ()
+    assert load_config(tmp_path / "runs/cartpole/config.yaml").frames == 1200
