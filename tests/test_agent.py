@@ -12,12 +12,15 @@ import torch
 from torchrl.envs import GymEnv
 
 import torchrl_elm
+from tests.hostile.helpers import figures
 from torchrl_elm import Agent
 from torchrl_elm.agent_io import evaluate_checkpoint
 from torchrl_elm.cli import main
 from torchrl_elm.config import ConfigError, load_config
+from torchrl_elm.errors import TrainingFailed
 from torchrl_elm.learners import warmup_frames
 from torchrl_elm.pipeline import make_env
+from torchrl_elm.training_loop import TrainingLoop
 
 TINY = {"frames": 200, "frames_per_batch": 50, "init_random_frames": 50, "encoder_fit_frames": 50,
         "eval_interval": 100, "eval_episodes": 1, "bellman_iterations": 2, "progress": False}
@@ -145,3 +148,22 @@ def test_the_readme_agent_example_is_five_lines_and_runs(tmp_path, monkeypatch):
     exec(compile(code.replace("frames=3000", "frames=200, **small"), "README.md", "exec"), namespace)
     assert namespace["agent"].summary["frames"] == 1200 and namespace["action"].shape == ()
     assert load_config(tmp_path / "runs/cartpole/config.yaml").frames == 1200
+
+
+def test_a_failure_in_a_later_budget_resumes_from_that_budgets_start(tmp_path, monkeypatch):
+    settings = {"env": "CartPole-v1", **ELM, **TINY, "checkpoint_every": 100}
+    reference = Agent(out=str(tmp_path / "ref"), **settings).learn().learn(100)
+    agent = Agent(out=str(tmp_path / "run"), **settings).learn()
+
+    def power_cut(self):
+        raise RuntimeError("power cut")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(TrainingLoop, "_update", power_cut)
+        with pytest.raises(TrainingFailed, match="power cut") as info:
+            agent.learn(100)
+    assert info.value.checkpoint_frames == 200
+    with pytest.raises(RuntimeError, match=r"continue it with Agent.resume\("):
+        agent.learn(100)
+    resumed = Agent.resume(tmp_path / "run").learn()
+    assert figures(resumed.out) == figures(reference.out) and resumed.summary["frames"] == 300

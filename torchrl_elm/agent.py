@@ -21,10 +21,11 @@ from typing import Any
 import numpy as np
 import torch
 from tensordict import TensorDict
-from torchrl.data import Categorical
+from torchrl.data import Categorical, TensorDictReplayBuffer
 from torchrl.envs import ExplorationType, set_exploration_type
 
 from torchrl_elm.agent_io import evaluate_agent, load_agent
+from torchrl_elm.atomic_files import write_text_atomic
 from torchrl_elm.checkpoint import save_checkpoint
 from torchrl_elm.config import TrainConfig, load_config, recipe_path, save_config
 from torchrl_elm.errors import TrainingFailed, TrainingInterrupted
@@ -84,6 +85,7 @@ class Agent:
         self.summary: dict[str, Any] | None = None
         """The summary of the last ``learn`` (of the saved run, after :meth:`load`)."""
         self._trained = session is None
+        self._source: Path | None = None  # the folder a loaded agent came from
         self._why_not = "it was loaded from a saved run, which holds no replay: train a new Agent"
         self._observation_transforms = None
 
@@ -111,6 +113,7 @@ class Agent:
         cfg, parts = load_agent(path)
         agent = cls.__new__(cls)
         agent._open(None, cfg, parts)
+        agent._source = Path(path)
         summary = Path(path) / SUMMARY_NAME
         agent.summary = json.loads(summary.read_text()) if summary.is_file() else None
         return agent
@@ -160,7 +163,7 @@ class Agent:
         return self._parts
 
     @property
-    def replay_buffer(self):
+    def replay_buffer(self) -> TensorDictReplayBuffer | None:
         """The learner's TorchRL replay buffer (None once the training envs are closed, or after :meth:`load`)."""
         return self._session.learner.buffer if self._session is not None else None
 
@@ -248,7 +251,8 @@ class Agent:
             >>> Agent.load("runs/maze").evaluate(episodes=5)["episodes"]  # doctest: +SKIP
             5
         """
-        return evaluate_agent(self.config, self._parts, episodes=episodes, video=video, name=str(self.out))
+        return evaluate_agent(self.config, self._parts, episodes=episodes, video=video,
+                              name=str(self._source or self.out))
 
     def save(self, path: str | Path) -> Path:
         """Writes ``checkpoint.pt``, ``config.yaml`` (and ``summary.json``) into folder ``path``; returns it.
@@ -263,5 +267,5 @@ class Agent:
                                  "frames": self.frames if self.frames is not None else (self.summary or {}).get("frames")})
         save_config(self.config, folder / CONFIG_NAME)
         if self.summary is not None:
-            (folder / SUMMARY_NAME).write_text(json.dumps(self.summary, indent=2))
+            write_text_atomic(folder / SUMMARY_NAME, json.dumps(self.summary, indent=2))
         return folder

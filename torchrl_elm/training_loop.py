@@ -108,6 +108,8 @@ class TrainingLoop:
 
     def _more(self) -> dict[str, Any]:
         self.clock.start()
+        if self.cfg.checkpoint_every:  # a failure in the new budget resumes from here, not from frame 0
+            self._checkpoint()
         self._loop()
         return self._finish()
 
