@@ -41,8 +41,8 @@ TINY = ["frames=120", "frames_per_batch=40", "init_random_frames=40", "encoder_f
         "env_kwargs.size=5", "image_size=16", "model_kwargs.num_features=32"]
 ENV = "torchrl_elm/Maze-v0"
 SCALARS = ["train/loss_td", "train/td_error_rmse", "train/q_mean", "train/target_mean", "train/epsilon",
-           "time/update_seconds", "time/train_seconds",
-           "eval/return_mean", "eval/return_std", "eval/episode_length", "eval/success_rate"]
+           "time/update_seconds", "time/train_seconds", "time/fps",
+           "eval/return_mean", "eval/return_std", "eval/episode_length", "eval/success_rate", "eval/seconds"]
 TRAIN_STEPS = [40, 80, 120]  # the warm-up's solve at 40 frames, then one per collector batch
 EVAL_STEPS = {80, 120}  # eval_interval=80 and the last batch (none is due after the warm-up)
 FINAL = ["eval/final_return_mean", "eval/final_return_std", "eval/final_episode_length", "eval/final_success_rate"]

@@ -80,11 +80,12 @@ class Agent:
               parts: ELMAgent | DQNAgent | None = None) -> None:
         self._session = session
         self.config: TrainConfig = session.cfg if session is not None else cfg
-        """The run's config; ``frames`` is the budget trained so far (it grows with each ``learn``)."""
+        """The run's config; after a ``learn``, ``frames`` is the budget trained so far (it grows with each call)."""
         self._parts = session.learner.agent if session is not None else parts
         self.summary: dict[str, Any] | None = None
         """The summary of the last ``learn`` (of the saved run, after :meth:`load`)."""
         self._trained = session is None
+        self._first_budget = self.config.frames  # what a later learn() without frames trains more
         self._source: Path | None = None  # the folder a loaded agent came from
         self._why_not = "it was loaded from a saved run, which holds no replay: train a new Agent"
         self._observation_transforms = None
