@@ -119,11 +119,14 @@ def test_a_recipe_name_a_yaml_path_and_a_config_build_the_same_agent_config(tmp_
     path = torchrl_elm.config.recipe_path("cartpole_elm")
     assert Agent(path, out=str(tmp_path / "a"), **TINY).config == by_name
     assert Agent(by_name).config == by_name and by_name.model_kwargs["num_features"] == 1024
+    assert Agent(by_name, threads=None, threshold=None).config.threads is None  # None is a value, not "unset"
 
 
 def test_bad_inputs_are_clear_errors(tmp_path):
     with pytest.raises(ConfigError, match=r"unknown recipe 'maze_hlem'; known recipes: .*maze_helm"):
         Agent("maze_hlem")
+    with pytest.raises(ConfigError, match="unknown config key 'frame' \\(did you mean 'frames'\\?\\)"):
+        Agent("cartpole_elm", frame=300)
     agent = Agent(env="CartPole-v1", out=str(tmp_path / "run"), **ELM, **TINY)
     with pytest.raises(RuntimeError, match="call learn"):
         agent.predict(np.zeros(4, dtype=np.float32))
@@ -167,3 +170,9 @@ def test_a_failure_in_a_later_budget_resumes_from_that_budgets_start(tmp_path, m
         agent.learn(100)
     resumed = Agent.resume(tmp_path / "run").learn()
     assert figures(resumed.out) == figures(reference.out) and resumed.summary["frames"] == 300
+
+
+def test_predict_refuses_a_frame_stacked_run(tmp_path):
+    agent = Agent(env="CartPole-v1", out=str(tmp_path / "run"), frame_stack=2, **ELM, **TINY).learn()
+    with pytest.raises(ValueError, match="frame_stack=2"):
+        agent.predict(np.zeros(4, dtype=np.float32))

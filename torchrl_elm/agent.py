@@ -27,7 +27,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 from torchrl_elm.agent_io import evaluate_agent, load_agent
 from torchrl_elm.atomic_files import write_text_atomic
 from torchrl_elm.checkpoint import save_checkpoint
-from torchrl_elm.config import TrainConfig, load_config, recipe_path, save_config
+from torchrl_elm.config import TrainConfig, load_config, recipe_path, replace_config, save_config
 from torchrl_elm.errors import TrainingFailed, TrainingInterrupted
 from torchrl_elm.pipeline import DQNAgent, ELMAgent, make_env
 from torchrl_elm.run_folder import CONFIG_NAME, SUMMARY_NAME
@@ -35,7 +35,7 @@ from torchrl_elm.train import TrainingSession, resume_config
 
 
 def agent_config(source: TrainConfig | str | Path | None = None, **overrides: Any) -> TrainConfig:
-    """The TrainConfig of a config, a YAML path or a recipe name (a name without ``/`` or ``.yaml``), then ``overrides``.
+    """The TrainConfig of a config, a YAML path or a recipe name (no ``/``, no ``.yaml``), then ``overrides``.
 
     Examples:
         >>> agent_config("cartpole_elm", frames=3000).frames
@@ -44,14 +44,13 @@ def agent_config(source: TrainConfig | str | Path | None = None, **overrides: An
         'elm'
     """
     if isinstance(source, TrainConfig):
-        return load_config(None, **{**source.to_dict(), **overrides})
-    if source is None:
-        return load_config(None, **overrides)
-    if not isinstance(source, (str, Path)):
+        return replace_config(source, **overrides)
+    if source is not None and not isinstance(source, (str, Path)):
         raise TypeError(f"an Agent is built from a TrainConfig, a YAML path or a recipe name, got {source!r}")
-    text = str(source)
+    text = "" if source is None else str(source)
     is_path = isinstance(source, Path) or "/" in text or text.endswith((".yaml", ".yml"))
-    return load_config(source if is_path else recipe_path(text), **overrides)
+    return replace_config(load_config(None if source is None else source if is_path else recipe_path(text)),
+                          **overrides)
 
 
 class Agent:

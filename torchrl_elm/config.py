@@ -323,6 +323,19 @@ def load_config(
     return TrainConfig(**data)
 
 
+def replace_config(cfg: TrainConfig, **values: Any) -> TrainConfig:
+    """A copy of ``cfg`` with ``values`` (None is a value here), validated; an unknown key is a ConfigError.
+
+    Examples:
+        >>> replace_config(load_config(), frames=500, threshold=None).frames
+        500
+    """
+    for key in values:
+        if key not in _fields():
+            raise _unknown_key(key)
+    return dataclasses.replace(cfg, **values)
+
+
 def _problem(err: yaml.YAMLError) -> str:
     """A YAML error as one line: what is wrong and where."""
     problem = getattr(err, "problem", None) or str(err)

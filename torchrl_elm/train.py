@@ -103,6 +103,8 @@ class TrainingSession:
         """Trains ``frames`` more frames (rounded up to whole batches) and rewrites the run folder; the summary."""
         if not self.started:
             raise RuntimeError("this session has not trained yet: call train() first")
+        if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
+            raise ValueError(f"frames must be a positive int, got {frames!r}")
         self._run.set_budget(self.frames + frames)
         with self.folder.reopen_finished(self.cfg, step=self.frames) as run, stop_requests() as stop:
             return self._run.execute(run, stop, more=True)
