@@ -32,9 +32,10 @@ class ClosedFormLearner:
         >>> cfg = load_config(env="CartPole-v1", model="elm", model_kwargs={"num_features": 16})
         >>> env = make_env(cfg, seed=0)
         >>> learner = ClosedFormLearner(cfg, env)
-        >>> learner.warm_up(env.rollout(50))
-        >>> sorted(learner.update())[:2]
-        ['bellman_rounds', 'td_error_rmse']
+        >>> _ = learner.warm_up(env.rollout(50))
+        >>> metrics = learner.update()
+        >>> "bellman_rounds" in metrics and "td_error_rmse" in metrics
+        True
     """
 
     update_phase = "solve"
