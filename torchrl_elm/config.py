@@ -369,6 +369,19 @@ def load_config(
     return TrainConfig(**{**defaults, **data})
 
 
+def replace_config(cfg: TrainConfig, **values: Any) -> TrainConfig:
+    """A copy of ``cfg`` with ``values`` (None is a value here), validated; an unknown key is a ConfigError.
+
+    Examples:
+        >>> replace_config(load_config(), frames=500, threshold=None).frames
+        500
+    """
+    for key in values:
+        if key not in _fields():
+            raise _unknown_key(key)
+    return dataclasses.replace(cfg, **values)
+
+
 def _problem(err: yaml.YAMLError) -> str:
     """A YAML error as one line: what is wrong and where."""
     problem = getattr(err, "problem", None) or str(err)
@@ -395,3 +408,24 @@ def _read_yaml_file(file: Path) -> Any:
 def save_config(cfg: TrainConfig, path: str | Path) -> None:
     """Writes the fully resolved config as YAML."""
     Path(path).write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
+
+
+RECIPES = Path(__file__).resolve().parents[1] / "recipes" / "configs"
+"""Where the recipes' YAML files live (the repository's ``recipes/configs``)."""
+
+
+def recipe_path(name: str) -> Path:
+    """The YAML file of the recipe ``name``: ``"maze_helm"`` → ``recipes/configs/maze_helm.yaml``.
+
+    Raises:
+        ConfigError: for an unknown name, listing the known ones.
+
+    Examples:
+        >>> recipe_path("cartpole_elm").name
+        'cartpole_elm.yaml'
+    """
+    path = RECIPES / f"{name}.yaml"
+    if not path.is_file():
+        known = sorted(p.stem for p in RECIPES.glob("*.yaml"))
+        raise ConfigError(f"unknown recipe {name!r}; known recipes: {', '.join(known) or 'none (no recipes folder)'}")
+    return path

@@ -1,12 +1,12 @@
 # DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
 # settings, image size and evaluation protocol as this task's ELM recipes.
-# Tuned on the maze sweep (lr x updates per batch x network, seed 0, 40k frames), see
+# Tuned: the best of the maze sweep (lr 5e-4 x updates per batch x network, seed 0, 40k frames),
 # recipes/results/dqn_sweep/maze.md.
 env: torchrl_elm/Maze-v0
 env_kwargs: {}
 image_size: 32
 model: dqn
-model_kwargs: {channels: [32, 64], kernel_sizes: [5, 3], strides: [2, 2], hidden: [256]}
+model_kwargs: {channels: [16, 32], kernel_sizes: [5, 3], strides: [2, 2], hidden: [128]}
 double_dqn: true
 lr: 0.0005
 batch_size: 64

@@ -5,7 +5,7 @@ env: torchrl_elm/SlidePuzzle-v0
 env_kwargs: {scramble_depth: 6}
 image_size: 32
 model: dqn
-model_kwargs: {channels: [32, 64], kernel_sizes: [5, 3], strides: [2, 2], hidden: [256]}
+model_kwargs: {channels: [16, 32], kernel_sizes: [5, 3], strides: [2, 2], hidden: [128]}
 double_dqn: true
 lr: 0.0005
 batch_size: 64
