@@ -115,3 +115,21 @@ def test_cli_plot_and_its_errors(runs, tmp_path, capsys):
     with pytest.raises(SystemExit) as info:
         main(["plot", str(runs / "cartpole0"), "--x", "steps"])
     assert info.value.code == 2
+
+
+def test_a_model_keeps_its_colour_in_every_row_of_panels(tmp_path, monkeypatch):
+    import torchrl_elm.plots as plots
+
+    seen = []
+    real = plots._draw
+    monkeypatch.setattr(plots, "_draw", lambda ax, groups, axis, metric, title=None, colors=None: (
+        seen.append({label: colors[label] for label in groups}), real(ax, groups, axis, metric, title, colors)))
+
+    def curve(label):
+        return Curve(label, frames=np.array([1, 2]), seconds=np.array([1.0, 2.0]),
+                     metrics={"return_mean": np.array([0.0, 1.0])})
+
+    plots.plot_panels({"maze": [curve("helm"), curve("dqn")], "sorting": [curve("dqn"), curve("lrf")]},
+                      tmp_path / "p.png")
+    dqn_colours = {colours["dqn"] for colours in seen}
+    assert len(dqn_colours) == 1 and seen[-1]["lrf"] not in dqn_colours | {seen[0]["helm"]}

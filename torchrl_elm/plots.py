@@ -181,18 +181,24 @@ def _groups(curves: Sequence[Curve]) -> dict[str, list[Curve]]:
     return groups
 
 
-def _draw(ax, groups: Mapping[str, Sequence[Curve]], axis: XAxis, metric: str, title: str | None = None) -> None:
-    """One panel: every group's mean curve of ``metric`` vs ``axis`` with its min–max band."""
+def _draw(ax, groups: Mapping[str, Sequence[Curve]], axis: XAxis, metric: str, title: str | None = None,
+          colors: Mapping[str, str] | None = None) -> None:
+    """One panel: every group's mean curve of ``metric`` vs ``axis`` with its min–max band.
+
+    ``colors`` maps labels to colours (the same model, the same colour in every panel); by default
+    the groups take the colour cycle in order.
+    """
     from matplotlib.ticker import LogFormatter
 
-    for color, (label, members) in enumerate(groups.items()):
+    for index, (label, members) in enumerate(groups.items()):
         members = [c for c in members if metric in c.metrics]
         if not members:
             continue
+        color = colors[label] if colors else f"C{index}"
         xs, mean, low, high = mean_band(members, axis, metric)
-        ax.plot(xs, mean, drawstyle="steps-post", marker=".", color=f"C{color}",
+        ax.plot(xs, mean, drawstyle="steps-post", marker=".", color=color,
                 label=f"{label} ({len(members)} run{'s' * (len(members) > 1)})")
-        ax.fill_between(xs, low, high, step="post", alpha=0.2, color=f"C{color}", linewidth=0)
+        ax.fill_between(xs, low, high, step="post", alpha=0.2, color=color, linewidth=0)
     if axis == "seconds":
         ax.set_xscale("log")
         ax.xaxis.set_major_formatter(LogFormatter(labelOnlyBase=False))
@@ -280,12 +286,14 @@ def plot_panels(panels: Mapping[str, Sequence[Curve]], out: str | Path, x: str =
         raise ValueError(f"no curves to plot for {empty}")
     names = _metric_names([c for curves in panels.values() for c in curves])
     fig, axes = _figure(len(panels), len(names) * len(axes_x))
+    labels = dict.fromkeys(c.label for curves in panels.values() for c in curves)
+    colors = {label: f"C{i}" for i, label in enumerate(labels)}
     for row, (title, curves) in zip(axes, panels.items(), strict=True):
         groups = _groups(curves)
         cells = [(metric, axis) for metric in names for axis in axes_x]
         for ax, (metric, axis) in zip(row, cells, strict=True):
             if any(metric in c.metrics for c in curves):
-                _draw(ax, groups, axis, metric, title)
+                _draw(ax, groups, axis, metric, title, colors)
             else:
                 ax.set_axis_off()
         row[0].legend(fontsize="small", title="mean, min–max band")
