@@ -340,6 +340,9 @@ def test_the_headline_picks_the_fastest_elm_and_judges_the_claim():
     assert sorting[10] == "no: 1.5×"
     worse = [_run("maze_lrf", 0, solve_s=1.0, solve_f=500, success=0.5), _run("maze_dqn", 0, solve_s=90.0, solve_f=9000)]
     assert headline_lines([_results(worse)])[2].endswith("| no: final success 0.50 vs DQN's 1.00 |")
+    slower_but_as_good = [*worse, _run("maze_helm", 0, solve_s=3.0, solve_f=900)]
+    line = [c.strip() for c in headline_lines([_results(slower_but_as_good)])[2].split("|")[1:-1]]
+    assert line[1] == "helm" and line[10] == "yes (30×)"  # the fastest ELM at DQN's quality
 
 
 def test_the_headline_block_replaces_only_its_markers():
@@ -347,3 +350,20 @@ def test_the_headline_block_replaces_only_its_markers():
     assert replace_block(text, "new\n") == f"intro\n{START}\nnew\n{END}\nrest\n"
     with pytest.raises(ValueError, match="has no"):
         replace_block("no markers", "new")
+
+
+def test_the_headline_script_rewrites_the_readme_block(tmp_path):
+    from tests.scripts import load_recipe_script
+    from torchrl_elm.bench.runner import SCHEMA_VERSION
+
+    bench = tmp_path / "bench"
+    bench.mkdir()
+    runs = [_run("maze_helm", 0, solve_s=2.0, solve_f=5000), _run("maze_dqn", 0, solve_s=300.0, solve_f=40000)]
+    (bench / "results.json").write_text(json.dumps(_results(runs) | {"schema_version": SCHEMA_VERSION}))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n{START}\nstale\n{END}\nafter\n")
+    assert load_recipe_script("headline").main([str(bench), "--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert "stale" not in text and text.endswith(f"{END}\nafter\n")
+    assert "| maze | helm | 1/1 | 2.0 | 5000 | 1/1 | 300.0 | 40000 | 150× / 8× | 1.00 / 1.00 | yes (150×) |" in text
+    assert "torchrl-elm bench --task maze" in text  # where the figures come from

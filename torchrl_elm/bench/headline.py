@@ -1,16 +1,17 @@
 """The README's headline: per task, the best ELM model against DQN, from one or more ``results.json``.
 
 The best ELM model of a task is its fastest (median seconds to threshold) among the non-DQN
-rows that solved at least half their seeds; the claim is met on a task when that model reaches
-the threshold ≥ 10× faster than DQN in wall-clock seconds with a held-out final success (or, for
-tasks without one, return) not more than 2 points (0.02 / 2% of the threshold) below DQN's.
+rows that solved at least half their seeds and whose held-out final success (or, for tasks
+without one, return) is not more than 2 points (0.02 / 2% of the threshold) below DQN's — the
+fastest of those rows regardless of quality when none is that good. The claim is met on a task
+when that model reaches the threshold ≥ 10× faster than DQN in wall-clock seconds at that quality.
 
 Examples:
     >>> row = {"task": "maze", "model": "helm", "solved": 5, "seeds": 5, "solve_seconds": (10.0, 9.0, 11.0),
     ...        "solve_frames": (5000.0, 5000.0, 5000.0), "success": (1.0, 0.0), "return": (1.0, 0.0),
     ...        "train_seconds": 20.0, "train_frames": 6000.0}
     >>> dqn = {**row, "model": "dqn", "solve_seconds": (300.0, 250.0, 350.0), "solve_frames": (4e4, 3e4, 5e4)}
-    >>> best_elm([row, dqn])["model"]
+    >>> best_elm([row, dqn], threshold=0.9)["model"]
     'helm'
     >>> verdict(row, dqn, threshold=0.9)
     'yes (30×)'
@@ -28,10 +29,21 @@ START, END = "<!-- bench-headline:start -->", "<!-- bench-headline:end -->"
 """The markers of the generated block in the README."""
 
 
-def best_elm(task_rows: list[dict[str, Any]]) -> dict[str, Any] | None:
-    """The fastest non-DQN row that solved at least half its seeds, or None."""
+def best_elm(task_rows: list[dict[str, Any]], *, threshold: float | None) -> dict[str, Any] | None:
+    """The fastest non-DQN row that solved at least half its seeds at DQN's quality (or at any), or None."""
     candidates = [r for r in task_rows if r["model"] != BASELINE and r["seeds"] and 2 * r["solved"] >= r["seeds"]]
-    return min(candidates, key=lambda r: r["solve_seconds"][0], default=None)
+    dqn = next((r for r in task_rows if r["model"] == BASELINE), None)
+    good = [r for r in candidates if _quality_gap(r, dqn, threshold) is None]
+    return min(good or candidates, key=lambda r: r["solve_seconds"][0], default=None)
+
+
+def _quality_gap(row: dict[str, Any], dqn: dict[str, Any] | None, threshold: float | None) -> str | None:
+    """Why ``row``'s held-out final figure is more than 2 points below DQN's, or None."""
+    mine, theirs = _final(row), _final(dqn) if dqn else None
+    if not (mine and theirs):
+        return None
+    tolerance = 0.02 if mine[0] == "success" else 0.02 * abs(threshold or 1.0)
+    return f"final {mine[0]} {mine[1]:.2f} vs DQN's {theirs[1]:.2f}" if mine[1] < theirs[1] - tolerance else None
 
 
 def _final(row: dict[str, Any]) -> tuple[str, float] | None:
@@ -49,11 +61,9 @@ def verdict(elm: dict[str, Any] | None, dqn: dict[str, Any] | None, *, threshold
     ratio = speedup(elm, dqn, "seconds")
     if ratio is None:
         return "– (DQN has no budget figures)"
-    mine, theirs = _final(elm), _final(dqn)
-    if mine and theirs:
-        kind, tolerance = mine[0], 0.02 if mine[0] == "success" else 0.02 * abs(threshold or 1.0)
-        if mine[1] < theirs[1] - tolerance:
-            return f"no: final {kind} {mine[1]:.2f} vs DQN's {theirs[1]:.2f}"
+    gap = _quality_gap(elm, dqn, threshold)
+    if gap is not None:
+        return f"no: {gap}"
     if ratio["ratio"] >= CLAIM:
         return f"yes ({format_speedup(ratio)})"
     return f"no: {format_speedup(ratio)}"
@@ -69,7 +79,7 @@ def headline_lines(results: list[dict[str, Any]]) -> list[str]:
         thresholds = {run["task"]: run["summary"].get("threshold") for run in result["runs"] if run.get("summary")}
         for task in dict.fromkeys(r["task"] for r in all_rows):
             task_rows = [r for r in all_rows if r["task"] == task]
-            elm = best_elm(task_rows)
+            elm = best_elm(task_rows, threshold=thresholds.get(task))
             dqn = next((r for r in task_rows if r["model"] == BASELINE), None)
             lines.append(_line(task, elm, dqn, thresholds.get(task)))
     return lines
