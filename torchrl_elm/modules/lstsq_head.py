@@ -318,9 +318,16 @@ class LstsqHead(TensorDictModuleBase):
         self.stats.decay_(factor)
         return self
 
-    def all_reduce_stats_(self, group: dist.ProcessGroup | None = None) -> LstsqHead:
-        """Sums the statistics over ``torch.distributed`` ranks; a no-op when not initialised."""
-        self.stats.all_reduce_(group)
+    def all_reduce_stats_(
+        self, group: dist.ProcessGroup | None = None, *, part: Literal["all", "gram", "targets"] = "all"
+    ) -> LstsqHead:
+        """Sums the statistics over ``torch.distributed`` ranks; a no-op when not initialised.
+
+        Each rank accumulates its share of the data, the sums add up, and every rank's
+        :meth:`solve_` then gives the β of one process fed all of it. ``part`` is that of
+        :meth:`NormalEquations.all_reduce_`.
+        """
+        self.stats.all_reduce_(group, part=part)
         return self
 
     # ------------------------------------------------------------------ solving

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import torch
 import torch.distributed as dist
 from torch import Tensor, nn
@@ -70,6 +72,9 @@ class NormalEquations(nn.Module):
     """
 
     BUFFERS: tuple[str, ...] = ("gram", "rhs", "sq_targets", "group_weight", "total_weight")
+    GRAM_BUFFERS: tuple[str, ...] = ("gram", "group_weight", "total_weight")
+    """What :meth:`add_rows_` and :meth:`remove_rows_` move; the rest are the target statistics."""
+    TARGET_BUFFERS: tuple[str, ...] = ("rhs", "sq_targets")
 
     def __init__(
         self,
@@ -377,17 +382,29 @@ class NormalEquations(nn.Module):
         self._gram_changed()
         return self
 
-    def all_reduce_(self, group: dist.ProcessGroup | None = None) -> NormalEquations:
-        """Sums every statistic over ``torch.distributed`` ranks; a no-op when not initialised.
+    def all_reduce_(
+        self, group: dist.ProcessGroup | None = None, *, part: Literal["all", "gram", "targets"] = "all"
+    ) -> NormalEquations:
+        """Sums statistics over ``torch.distributed`` ranks; a no-op when not initialised.
+
+        Args:
+            group: the process group (None: the default one).
+            part: ``"all"`` every statistic; ``"gram"`` the Gram and the weights
+                (:attr:`GRAM_BUFFERS`); ``"targets"`` ``rhs`` and ``sq_targets`` alone, for a
+                fitted-Q round whose Gram was summed already.
 
         Examples:
             >>> NormalEquations(in_features=1).add_rows_(torch.ones(4, 1)).all_reduce_().total_weight
             tensor(4., dtype=torch.float64)
         """
+        names = {"all": self.BUFFERS, "gram": self.GRAM_BUFFERS, "targets": self.TARGET_BUFFERS}.get(part)
+        if names is None:
+            raise ValueError(f"part must be 'all', 'gram' or 'targets', got {part!r}")
         if dist.is_available() and dist.is_initialized():
-            for name in self.BUFFERS:
+            for name in names:
                 dist.all_reduce(getattr(self, name), op=dist.ReduceOp.SUM, group=group)
-            self._gram_changed()
+            if part != "targets":
+                self._gram_changed()
         return self
 
     def extra_repr(self) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
@@ -16,6 +17,7 @@ from torchrl.modules.tensordict_module.common import ensure_tensordict_compatibl
 from torchrl.objectives import LossModule, ValueEstimators
 from torchrl.objectives.value import TD0Estimator
 
+from torchrl_elm.distributed import gram_summed_over_ranks
 from torchrl_elm.modules.lstsq_head import LstsqHead
 
 LstsqMode = Literal["fitted_q", "online"]
@@ -94,6 +96,12 @@ class LstsqQLoss(LossModule):
         decay: statistics decay per online solve, in (0, 1].
         chunk_size: rows per forward pass when computing features.
         action_space: passed to TorchRL when ``value_network`` is not a ``QValueActor``.
+        all_reduce_stats: data-parallel fitted-Q: each rank's :meth:`solve_` gets its share of
+            the transitions; the Gram is summed over ``torch.distributed`` ranks for the solve
+            (the head keeps this rank's own, see
+            :func:`~torchrl_elm.distributed.gram_summed_over_ranks`) and the targets at every
+            round, so every rank solves the β of one process fed all the shares. A no-op
+            without a process group; ``"fitted_q"`` only.
 
     Examples:
         >>> from tensordict.nn import TensorDictSequential
@@ -155,10 +163,16 @@ class LstsqQLoss(LossModule):
         decay: float = 0.99,
         chunk_size: int = 2048,
         action_space: str | None = None,
+        all_reduce_stats: bool = False,
     ) -> None:
         super().__init__()
         if mode not in ("fitted_q", "online"):
             raise ValueError(f"mode must be 'fitted_q' or 'online', got {mode!r}")
+        if all_reduce_stats and mode != "fitted_q":
+            # Online statistics decay and then sum: summing them whole would count the other
+            # ranks' past batches again at every solve; only each batch's share may be summed.
+            raise ValueError("all_reduce_stats=True needs mode='fitted_q' (online mode is not data-parallel yet)")
+        self.all_reduce_stats = bool(all_reduce_stats)
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must be in [0, 1], got {gamma!r}")
         if not 0.0 < decay <= 1.0:
@@ -388,16 +402,8 @@ class LstsqQLoss(LossModule):
                     head.reset_stats()
                     for c in chunks:
                         head.add_rows_(c.features, action=c.action)
-                self.bellman_rounds = 0
-                while self.bellman_rounds < self.bellman_iterations:
-                    self.bellman_rounds += 1
-                    previous = head.beta.clone()
-                    head.reset_targets_()
-                    for c in chunks:
-                        head.accumulate(c.features, self._targets(c), action=c.action, targets_only=True)
-                    self._solve_and_maybe_sync()
-                    if self.bellman_tol is not None and self._converged(previous):
-                        break
+                with gram_summed_over_ranks(head.stats) if self.all_reduce_stats else contextlib.nullcontext():
+                    self._bellman_rounds(chunks)
             else:
                 head.decay_stats_(self.decay)
                 for c in chunks:
@@ -407,6 +413,22 @@ class LstsqQLoss(LossModule):
             if self.mode == "fitted_q":
                 metrics.set("bellman_rounds", torch.tensor(float(self.bellman_rounds)))
             return metrics
+
+    def _bellman_rounds(self, chunks: list[_Chunk]) -> None:
+        """Fitted-Q's rounds of targets → solve → target sync over rows whose Gram is in the head."""
+        head = self.head
+        self.bellman_rounds = 0
+        while self.bellman_rounds < self.bellman_iterations:
+            self.bellman_rounds += 1
+            previous = head.beta.clone()
+            head.reset_targets_()
+            for c in chunks:
+                head.accumulate(c.features, self._targets(c), action=c.action, targets_only=True)
+            if self.all_reduce_stats:
+                head.all_reduce_stats_(part="targets")
+            self._solve_and_maybe_sync()
+            if self.bellman_tol is not None and self._converged(previous):
+                break
 
     def add_transitions_(self, tensordict: TensorDictBase) -> None:
         """Adds the transitions' features to their actions' Gram statistics (no targets).
