@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -120,6 +121,13 @@ class TrainConfig:
     """Frames of the uniform random policy before the first solve."""
     buffer_size: int = 100_000
     """Replay buffer capacity in transitions."""
+    replay_storage: Literal["memory", "memmap"] = "memory"
+    """``memmap``: the replay is kept in memory-mapped files (TorchRL's ``LazyMemmapStorage``),
+    so it may be larger than RAM; ``memory``: in RAM. The learning is the same (see
+    :mod:`torchrl_elm.replay_storage`)."""
+    replay_dir: str | None = None
+    """Folder of a ``memmap`` replay's files (a fresh ``replay-*`` folder inside it per run,
+    deleted at exit); None uses the system temp folder (``$TMPDIR``)."""
     eps_start: float = 1.0
     """Initial ε of ε-greedy exploration."""
     eps_end: float = 0.05
@@ -288,6 +296,20 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"solve_sample_size must be >= 1, got {cfg.solve_sample_size!r}")
     for i, entry in enumerate(cfg.env_wrappers):
         _check_wrapper_entry(f"env_wrappers[{i}]", entry)
+    if cfg.replay_dir is not None:
+        _check_replay_dir(cfg)
+
+
+def _check_replay_dir(cfg: TrainConfig) -> None:
+    """``replay_dir`` needs a memmap replay and a folder this process can create files in."""
+    if cfg.replay_storage != "memmap":
+        raise ConfigError(f"replay_dir is for replay_storage 'memmap', got replay_storage {cfg.replay_storage!r}")
+    path = Path(cfg.replay_dir)
+    existing = next(p for p in (path, *path.parents) if p.exists())
+    if not existing.is_dir():
+        raise ConfigError(f"replay_dir must be a folder, got {cfg.replay_dir!r} ({existing} is a file)")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ConfigError(f"replay_dir must be writable, got {cfg.replay_dir!r} ({existing} is read-only)")
 
 
 def _check_wrapper_entry(name: str, entry: Any) -> None:

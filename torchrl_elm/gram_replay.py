@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDictBase
 from torch import Tensor
-from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer, TensorStorage
 
 from torchrl_elm.objectives.lstsq_q import LstsqQLoss
 
@@ -20,12 +20,14 @@ class GramTrackedReplay:
     ``loss.solve_(..., gram_kept=True)`` then re-accumulates only the targets, so its cost no
     longer grows with N·L².
 
-    The buffer is a plain ``TensorDictReplayBuffer`` over a ``LazyTensorStorage`` (available
-    as :attr:`buffer` for sampling); write into it only through :meth:`extend`.
+    The buffer is a plain ``TensorDictReplayBuffer`` over ``storage`` (available as
+    :attr:`buffer` for sampling); write into it only through :meth:`extend`.
 
     Args:
         loss: the closed-form loss whose head holds the statistics.
         capacity: transitions kept.
+        storage: an empty TorchRL storage of ``capacity`` transitions (e.g. a
+            ``LazyMemmapStorage``); None: a ``LazyTensorStorage`` in RAM.
 
     Examples:
         >>> from tensordict import TensorDict
@@ -51,14 +53,19 @@ class GramTrackedReplay:
         >>> metrics = loss.solve_(replay.contents(), gram_kept=True)
     """
 
-    def __init__(self, loss: LstsqQLoss, *, capacity: int) -> None:
+    def __init__(self, loss: LstsqQLoss, *, capacity: int, storage: TensorStorage | None = None) -> None:
         if not isinstance(loss, LstsqQLoss):
             raise TypeError(f"loss must be an LstsqQLoss, got {type(loss).__name__}")
         if isinstance(capacity, bool) or not isinstance(capacity, int) or capacity < 1:
             raise ValueError(f"capacity must be a positive int, got {capacity!r}")
         self.loss = loss
         self.capacity = capacity
-        self.buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(capacity))
+        if storage is None:
+            storage = LazyTensorStorage(capacity)
+        elif storage.max_size != capacity or len(storage):
+            raise ValueError(f"storage must be empty and hold {capacity} transitions, got "
+                             f"{len(storage)} of {storage.max_size}")
+        self.buffer = TensorDictReplayBuffer(storage=storage)
 
     def __len__(self) -> int:
         return len(self.buffer)

@@ -48,12 +48,15 @@ def replay_state(buffer: TensorDictReplayBuffer) -> dict[str, Any]:
     """The buffer's filled rows (in storage order) and its writer's position.
 
     ``torch.save`` of a view writes the whole tensor it views, so a partly filled buffer's rows
-    are copied first; a full one is saved as it is, without a second copy in memory.
+    are copied first; a full one is saved as it is, without a second copy in memory. A memmap
+    storage's rows are saved as plain tensors over the same mapped memory (a ``weights_only``
+    load refuses ``MemoryMappedTensor``).
     """
     n = len(buffer)
     rows = buffer.storage[:n]
     if n < buffer.storage.max_size:
         rows = rows.clone()
+    rows = rows.apply(lambda t: t.as_subclass(torch.Tensor))
     return {"rows": rows.to_dict(), "length": n, "writer": buffer.writer.state_dict()}
 
 

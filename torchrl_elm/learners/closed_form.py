@@ -8,7 +8,7 @@ from typing import Any
 import torch
 from tensordict import TensorDictBase
 from torch import nn
-from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.data import TensorDictReplayBuffer
 from torchrl.envs import EnvBase
 
 from torchrl_elm.config import TrainConfig
@@ -17,6 +17,7 @@ from torchrl_elm.errors import NumericalFailure, one_line
 from torchrl_elm.gram_replay import GramTrackedReplay
 from torchrl_elm.learners.saved_agent import SavedAgent
 from torchrl_elm.pipeline import ELMAgent, make_agent
+from torchrl_elm.replay_storage import make_storage
 
 
 class ClosedFormLearner(SavedAgent):
@@ -46,9 +47,9 @@ class ClosedFormLearner(SavedAgent):
         self.agent: ELMAgent = make_agent(cfg, env)
         self.tracked = cfg.loss_mode == "fitted_q" and cfg.solve_sample_size is None
         if self.tracked:
-            self._store = GramTrackedReplay(self.agent.loss, capacity=cfg.buffer_size)
+            self._store = GramTrackedReplay(self.agent.loss, capacity=cfg.buffer_size, storage=make_storage(cfg))
         else:
-            self._store = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer_size))
+            self._store = TensorDictReplayBuffer(storage=make_storage(cfg))
 
     @property
     def buffer(self) -> TensorDictReplayBuffer:

@@ -8,7 +8,7 @@ from typing import Any
 import torch
 from tensordict import TensorDictBase
 from torch import nn
-from torchrl.data import LazyTensorStorage, TensorDictReplayBuffer
+from torchrl.data import TensorDictReplayBuffer
 from torchrl.envs import EnvBase
 from torchrl.objectives import HardUpdate, SoftUpdate
 
@@ -17,6 +17,7 @@ from torchrl_elm.divergence import Diverged
 from torchrl_elm.errors import NumericalFailure
 from torchrl_elm.learners.saved_agent import SavedAgent
 from torchrl_elm.pipeline import DQNAgent, make_agent
+from torchrl_elm.replay_storage import make_storage
 
 
 class GradientLearner(SavedAgent):
@@ -51,7 +52,7 @@ class GradientLearner(SavedAgent):
         else:
             # HardUpdate copies on the step after ``value_network_update_interval`` steps without a copy
             self.target = HardUpdate(loss, value_network_update_interval=cfg.target_update_interval - 1)
-        self.buffer = TensorDictReplayBuffer(storage=LazyTensorStorage(cfg.buffer_size), batch_size=cfg.batch_size)
+        self.buffer = TensorDictReplayBuffer(storage=make_storage(cfg), batch_size=cfg.batch_size)
         self.steps = 0
 
     def timed_modules(self) -> dict[str, nn.Module]:
