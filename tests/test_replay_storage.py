@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import gc
 import signal
+import tempfile
+from pathlib import Path
 
 import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.data import TensorDictReplayBuffer
 
 from tests.hostile.helpers import CARTPOLE, TINY, assert_one_line, figures, run_cli, run_cli_unprivileged, shared_tmp
 from torchrl_elm.config import ConfigError, load_config
 from torchrl_elm.errors import TrainingInterrupted
+from torchrl_elm.replay_storage import make_storage
 from torchrl_elm.train import resume, train
 from torchrl_elm.training_loop import TrainingLoop
 
@@ -19,23 +26,41 @@ MODELS = {"elm": ["model_kwargs.num_features=16"],
           "dqn": ["batch_size=16", "updates_per_batch=2", "model_kwargs.hidden=[16]"]}
 
 
-def _cfg(model: str, out, **values):
-    return load_config(env="CartPole-v1", model=model, out=str(out), overrides=[*BUDGET, *MODELS[model]], **values)
+def _cfg(model: str, out, extra=(), **values):
+    overrides = [*BUDGET, *MODELS[model], *extra]
+    return load_config(env="CartPole-v1", model=model, out=str(out), overrides=overrides, **values)
 
 
 def _memmap_files(folder) -> list:
     return sorted(folder.rglob("*.memmap"))
 
 
-@pytest.mark.parametrize("model", list(MODELS))
-def test_memmap_replay_learns_what_the_in_memory_one_does(model, tmp_path):
-    train(_cfg(model, tmp_path / "memory"))
-    replay_dir = tmp_path / "replays"
-    train(_cfg(model, tmp_path / "memmap", replay_storage="memmap", replay_dir=str(replay_dir)))
+SCENARIOS = {
+    "elm, Gram-tracked replay": ("elm", []),
+    "elm, online solves on samples": ("elm", ["loss_mode=online", "solve_sample_size=16"]),
+    "dqn": ("dqn", []),
+}
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_memmap_replay_learns_what_the_in_memory_one_does(name, tmp_path, monkeypatch):
+    model, extra = SCENARIOS[name]
+    train(_cfg(model, tmp_path / "memory", extra))
+    replay_dir, seen = tmp_path / "replays", []
+    real = TrainingLoop._update
+
+    def update(self):  # where the replay's files are while the run goes on
+        real(self)
+        seen.append((_memmap_files(replay_dir), _memmap_files(tmp_path / ".memmap.partial")))
+
+    monkeypatch.setattr(TrainingLoop, "_update", update)
+    train(_cfg(model, tmp_path / "memmap", extra, replay_storage="memmap", replay_dir=str(replay_dir)))
     assert figures(tmp_path / "memmap") == figures(tmp_path / "memory")
-    # One fresh replay-* folder per buffer, holding the files until the process exits; none in the run folder.
-    (scratch,) = replay_dir.glob("replay-*")
-    assert _memmap_files(scratch) and not _memmap_files(tmp_path / "memmap")
+    files, in_staging = seen[-1]  # the staging folder (.memmap.partial) is the run in progress
+    assert files and {f.relative_to(replay_dir).parts[0].startswith("torchrl_elm-replay-") for f in files} == {True}
+    assert in_staging == [] and not _memmap_files(tmp_path / "memmap")
+    gc.collect()  # the buffer is gone with the run: TorchRL removes its folder
+    assert list(replay_dir.iterdir()) == []
 
 
 def test_a_memmap_run_stopped_after_its_third_solve_resumes_to_the_same_summary(tmp_path, monkeypatch):
@@ -56,7 +81,6 @@ def test_a_memmap_run_stopped_after_its_third_solve_resumes_to_the_same_summary(
             train(_cfg("elm", out, checkpoint_every=2, **values))
     resume(out)
     assert figures(out) == figures(tmp_path / "ref")
-    assert len(list((tmp_path / "replays").glob("replay-*"))) == 3  # each run and the resumed one had their own
 
 
 def test_replay_dir_needs_a_memmap_replay(tmp_path):
@@ -86,3 +110,14 @@ def test_a_read_only_replay_dir_is_refused_before_anything_is_written():
         assert sorted(p.name for p in tmp.iterdir()) == ["locked"] and list(locked.iterdir()) == []
     assert code == 2
     assert_one_line(err, "replay_dir must be writable", "is read-only")
+
+
+def test_without_replay_dir_the_files_are_in_the_system_temp_folder():
+    cfg = load_config(env="CartPole-v1", replay_storage="memmap", buffer_size=4)
+    buffer = TensorDictReplayBuffer(storage=make_storage(cfg))
+    buffer.extend(TensorDict(x=torch.arange(3.0), batch_size=[3]))
+    folder = Path(buffer.storage[:3]["x"].filename).parent  # files, not anonymous memory (RAM)
+    assert folder.parent == Path(tempfile.gettempdir()) and folder.name.startswith("torchrl_elm-replay-")
+    del buffer
+    gc.collect()
+    assert not folder.exists()

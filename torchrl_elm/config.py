@@ -126,8 +126,8 @@ class TrainConfig:
     so it may be larger than RAM; ``memory``: in RAM. The learning is the same (see
     :mod:`torchrl_elm.replay_storage`)."""
     replay_dir: str | None = None
-    """Folder of a ``memmap`` replay's files (a fresh ``replay-*`` folder inside it per run,
-    deleted at exit); None uses the system temp folder (``$TMPDIR``)."""
+    """Folder of a ``memmap`` replay's files (a fresh ``torchrl_elm-replay-*`` folder inside it per
+    run, deleted when the run's process ends); None uses the system temp folder (``$TMPDIR``)."""
     eps_start: float = 1.0
     """Initial ε of ε-greedy exploration."""
     eps_end: float = 0.05

@@ -2,14 +2,15 @@
 
 With ``replay_storage: memmap`` every stored tensor (cached features, actions, rewards, flags) is
 a file that the OS pages in and out, so the replay may be larger than RAM (at the price of disk
-reads when it is not in the page cache). The files are deleted when the process exits (TorchRL's
-cleanup, which also runs on SIGINT / SIGTERM); a killed run's files are not, but they are
-temporary: the replay is saved into ``checkpoint.pt`` and a resumed run writes a new copy.
+reads when it is not in the page cache). Each buffer gets a fresh folder
+``torchrl_elm-replay-XXXXXXXX/`` inside ``replay_dir`` (None: the system temp folder,
+``$TMPDIR``), so runs sharing a folder never share files. TorchRL deletes it when the buffer is
+garbage-collected or the process exits (SIGINT / SIGTERM included); a killed process leaves it.
+It is never the run folder: the staging folder becomes the finished run, which would then carry
+the replay. The replay is saved into ``checkpoint.pt``, and a resumed run writes a new copy.
 
-* ``replay_dir: null``: TorchRL's temporary files, in the system temp folder (``$TMPDIR``).
-* ``replay_dir: DIR``: a fresh folder ``DIR/replay-XXXXXXXX/`` per buffer (so runs sharing
-  ``DIR`` never share files), created when the learner is built, removed at exit. Not the run
-  folder: its staging folder becomes the finished run, which would then carry the replay.
+TorchRL's own default (``LazyMemmapStorage`` without a folder) maps anonymous memory, which is
+RAM and swap, not files: that is why a folder is always given.
 
 Examples:
     >>> import tempfile
@@ -40,8 +41,7 @@ def make_storage(cfg: TrainConfig) -> TensorStorage:
     """An empty storage of ``cfg.buffer_size`` transitions, in RAM or memory-mapped (``cfg.replay_storage``)."""
     if cfg.replay_storage == "memory":
         return LazyTensorStorage(cfg.buffer_size)
-    if cfg.replay_dir is None:
-        return LazyMemmapStorage(cfg.buffer_size)
-    Path(cfg.replay_dir).mkdir(parents=True, exist_ok=True)
-    scratch = tempfile.mkdtemp(prefix="replay-", dir=cfg.replay_dir)
+    if cfg.replay_dir is not None:
+        Path(cfg.replay_dir).mkdir(parents=True, exist_ok=True)
+    scratch = tempfile.mkdtemp(prefix="torchrl_elm-replay-", dir=cfg.replay_dir)
     return LazyMemmapStorage(cfg.buffer_size, scratch_dir=scratch, auto_cleanup=True)
