@@ -135,3 +135,8 @@ def test_all_reduce_without_process_group_is_a_no_op():
     before = head.gram.clone()
     assert torch.equal(head.all_reduce_stats_().gram, before)
     assert not is_distributed() and rank0()
+
+
+def test_init_gloo_needs_a_positive_timeout():
+    with pytest.raises(ValueError, match="timeout_s must be positive, got 0"):
+        init_gloo(rank=0, world_size=1, init_method="file:///nonexistent", timeout_s=0)

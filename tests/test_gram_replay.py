@@ -6,6 +6,7 @@ import copy
 
 import pytest
 import torch
+from torchrl.data import LazyMemmapStorage
 
 from tests.objectives.test_lstsq_q import make_actor, make_data
 from torchrl_elm.gram_replay import GramTrackedReplay
@@ -68,3 +69,8 @@ def test_bellman_tol_stops_the_rounds_once_beta_settles_near_the_fixed_point():
 def test_bellman_tol_must_lie_in_the_open_unit_interval(tol):
     with pytest.raises(ValueError, match="bellman_tol must be None or in"):
         LstsqQLoss(make_actor(), bellman_tol=tol)
+
+
+def test_a_storage_of_another_size_is_rejected():
+    with pytest.raises(ValueError, match="storage must be empty and hold 10 transitions, got 0 of 12"):
+        GramTrackedReplay(LstsqQLoss(make_actor()), capacity=10, storage=LazyMemmapStorage(12))
