@@ -12,7 +12,15 @@ import torch
 from tensordict import TensorDict
 from torchrl.data import TensorDictReplayBuffer
 
-from tests.hostile.helpers import CARTPOLE, TINY, assert_one_line, figures, run_cli, run_cli_unprivileged, shared_tmp
+from tests.hostile.helpers import (
+    CARTPOLE,
+    TINY,
+    assert_one_line,
+    figures,
+    run_cli,
+    run_cli_unprivileged,
+    shared_tmp,
+)
 from torchrl_elm.config import ConfigError, load_config
 from torchrl_elm.errors import TrainingInterrupted
 from torchrl_elm.replay_storage import make_storage
