@@ -33,7 +33,7 @@ class ConfigError(ValueError):
 
 @dataclass
 class TrainConfig:
-    """Everything a training run of closed-form Q-learning reads; one line per field."""
+    """Everything a training run reads (closed-form ELM Q-learning or the DQN baseline); one line per field."""
 
     env: str = "torchrl_elm/Maze-v0"
     """Gymnasium id (``module:EnvId`` works too); ids of this project's ``envs`` need no prefix."""
