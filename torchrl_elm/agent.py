@@ -29,6 +29,7 @@ from torchrl_elm.atomic_files import write_text_atomic
 from torchrl_elm.checkpoint import save_checkpoint
 from torchrl_elm.config import TrainConfig, load_config, recipe_path, replace_config, save_config
 from torchrl_elm.errors import TrainingFailed, TrainingInterrupted
+from torchrl_elm.learners.saved_agent import agent_state
 from torchrl_elm.pipeline import DQNAgent, ELMAgent, make_env
 from torchrl_elm.run_folder import CONFIG_NAME, SUMMARY_NAME
 from torchrl_elm.train import TrainingSession, resume_config
@@ -262,8 +263,7 @@ class Agent:
         folder = Path(path)
         folder.mkdir(parents=True, exist_ok=True)
         parts = self._parts
-        save_checkpoint(folder, {"config": self.config.to_dict(), "loss": parts.loss.state_dict(),
-                                 "exploration": parts.exploration.state_dict(),
+        save_checkpoint(folder, {"config": self.config.to_dict(), **agent_state(parts),
                                  "frames": self.frames if self.frames is not None else (self.summary or {}).get("frames")})
         save_config(self.config, folder / CONFIG_NAME)
         if self.summary is not None:

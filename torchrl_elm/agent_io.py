@@ -9,6 +9,7 @@ from torchrl_elm.checkpoint import load_checkpoint
 from torchrl_elm.config import ConfigError, TrainConfig
 from torchrl_elm.errors import CheckpointError
 from torchrl_elm.evaluation import evaluate, final_eval_seeds
+from torchrl_elm.learners.saved_agent import load_agent_state
 from torchrl_elm.pipeline import DQNAgent, ELMAgent, make_agent, make_env, make_eval_env
 from torchrl_elm.recording import record_episode
 from torchrl_elm.video import VIDEO_SUFFIXES, write_video
@@ -30,8 +31,7 @@ def load_agent(path: str | Path) -> tuple[TrainConfig, ELMAgent | DQNAgent]:
     env = make_env(cfg, seed=cfg.seed)
     try:
         agent = make_agent(cfg, env)
-        agent.loss.load_state_dict(payload["loss"])
-        agent.exploration.load_state_dict(payload["exploration"])
+        load_agent_state(agent, payload)
     except (RuntimeError, KeyError) as err:  # load_state_dict: missing, unexpected or mis-shaped entries
         raise CheckpointError(f"{str(path)!r} does not match the agent its config builds: "
                               f"{' '.join(str(err).split())[:300]}") from err

@@ -207,10 +207,16 @@ def _make_model(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> Featur
     spec = MODELS[cfg.model]
     if spec.image_only and len(in_shape) != 3:
         raise ConfigError(f"model {cfg.model!r} needs image observations (C, H, W), got shape {in_shape}")
+    return _build_model(cfg, TypeError, in_shape=in_shape, seed=cfg.seed, in_key=key, out_key="hidden")
+
+
+def _build_model(cfg: TrainConfig, rejections: type[Exception] | tuple[type[Exception], ...], **common):
+    """``cfg.model``'s builder on ``common`` and its defaults overridden by ``model_kwargs``;
+    ``rejections`` raised by the builder become a ConfigError naming the model."""
+    spec = MODELS[cfg.model]
     try:
-        return spec.build(in_shape=in_shape, seed=cfg.seed, in_key=key, out_key="hidden",
-                          **{**spec.defaults, **cfg.model_kwargs})
-    except TypeError as err:
+        return spec.build(**common, **{**spec.defaults, **cfg.model_kwargs})
+    except rejections as err:
         raise ConfigError(f"bad model_kwargs for model {cfg.model!r}: {err}") from err
 
 
@@ -280,12 +286,7 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> ELMAgent | DQNAgent:
 
 def _make_dqn_agent(cfg: TrainConfig, env: EnvBase, key: str, in_shape: tuple[int, ...],
                     action_spec: OneHot | Categorical, num_actions: int) -> DQNAgent:
-    spec = MODELS[cfg.model]
-    try:
-        network = spec.build(in_shape=in_shape, num_actions=num_actions, seed=cfg.seed,
-                             **{**spec.defaults, **cfg.model_kwargs})
-    except (TypeError, ValueError) as err:
-        raise ConfigError(f"bad model_kwargs for model {cfg.model!r}: {err}") from err
+    network = _build_model(cfg, (TypeError, ValueError), in_shape=in_shape, num_actions=num_actions, seed=cfg.seed)
     actor = QValueActor(network, in_keys=[key], spec=action_spec)
     loss = DQNLoss(actor, loss_function=cfg.td_loss, delay_value=True, double_dqn=cfg.double_dqn,
                    action_space=action_spec)

@@ -100,9 +100,11 @@ class TrainingLoop:
     def _first(self, payload: dict[str, Any] | None) -> dict[str, Any]:
         if payload is None:
             self._warm_up()
+            solved_at_once = self.schedule.due(self.frames) and self._evaluate_and_stop()
         else:
             self._restore(payload)
-        if payload is not None or not (self.schedule.due(self.frames) and self._evaluate_and_stop()):
+            solved_at_once = False
+        if not solved_at_once:
             self._loop()
         return self._finish()
 
