@@ -56,7 +56,8 @@ def _train_command(recipe: str, frames: int, num_envs: int | None, out: str, cod
     """The recipe as ``code`` has it (a baseline runs its own config), with the bench's budget."""
     import yaml
 
-    path = code / "recipes" / "configs" / f"{recipe}.yaml"
+    shipped = code / "torchrl_elm" / "recipes"  # an older checkout kept them in recipes/configs
+    path = (shipped if shipped.is_dir() else code / "recipes" / "configs") / f"{recipe}.yaml"
     config = yaml.safe_load(path.read_text())
     cmd = [sys.executable, "-m", "torchrl_elm", "train", "--config", str(path),
            "--out", out, "--set", f"frames={frames}", "--set", "stop_on_solve=false",

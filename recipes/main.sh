@@ -4,4 +4,4 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x .venv/bin/torchrl-elm ] || bash .ci/setup
-exec .venv/bin/torchrl-elm train --config recipes/configs/maze_helm.yaml --out runs/maze_helm "$@"
+exec .venv/bin/torchrl-elm train --config maze_helm --out runs/maze_helm "$@"

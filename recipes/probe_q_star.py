@@ -9,8 +9,8 @@ cannot do better, whatever its targets.
 
 Usage::
 
-    .venv/bin/python recipes/probe_q_star.py --config recipes/configs/target_reach_helm.yaml
-    .venv/bin/python recipes/probe_q_star.py --config recipes/configs/target_reach_helm.yaml \\
+    .venv/bin/python recipes/probe_q_star.py --config target_reach_helm
+    .venv/bin/python recipes/probe_q_star.py --config target_reach_helm \\
         --set env_kwargs.num_targets=null --states 20000 40000
 
 Prints one line per training-set size and writes ``results/probes/<config stem>.json``.
@@ -33,6 +33,7 @@ from torchrl_elm.config import load_config
 from torchrl_elm.machine import machine_info
 from torchrl_elm.modules import LstsqHead
 from torchrl_elm.pipeline import make_encoder
+from torchrl_elm.recipes import config_file
 from torchrl_elm.transforms import Resize
 
 
@@ -81,7 +82,7 @@ def probe(cfg, train_states: int, test_states: int, seed: int) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", required=True, help="a recipe YAML (recipes/configs/*.yaml)")
+    parser.add_argument("--config", required=True, help="a recipe name (torchrl-elm recipes) or a YAML file")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config field")
     parser.add_argument("--states", type=int, nargs="+", default=[5000, 20000], help="training-set sizes")
     parser.add_argument("--test-states", type=int, default=2000)
@@ -89,7 +90,7 @@ def main() -> None:
     parser.add_argument("--out", default="results/probes")
     args = parser.parse_args()
 
-    cfg = load_config(args.config, overrides=args.set)
+    cfg = load_config(config_file(args.config), overrides=args.set)
     torch.set_num_threads(cfg.threads or torch.get_num_threads())
     torch.manual_seed(args.seed)
     rows = []

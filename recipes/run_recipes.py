@@ -1,9 +1,9 @@
-"""Runs the recipes in ``recipes/configs`` for several seeds and tabulates time to threshold.
+"""Runs the shipped recipes (``torchrl_elm/recipes``) for several seeds and tabulates time to threshold.
 
     python recipes/run_recipes.py                       # every recipe, seeds 0-4, 2 at a time
     python recipes/run_recipes.py maze_helm cartpole_elm --seeds 0 1 2 --jobs 1
 
-Each run is a subprocess ``python -m torchrl_elm train --config recipes/configs/NAME.yaml
+Each run is a subprocess ``python -m torchrl_elm train --config torchrl_elm/recipes/NAME.yaml
 --seed S --out OUT/NAME/sS`` (at most ``--jobs`` at once; every run uses one torch thread, the
 recipes' ``threads: 1`` default). A recipe whose ``model_kwargs.trunk`` names a missing file
 under ``results/trunks/`` gets it built first by ``recipes/pretrain_trunk.py``; that time is
@@ -36,7 +36,6 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = ROOT / "recipes" / "configs"
 sys.path.insert(0, str(ROOT))  # this checkout's torchrl_elm when run as a script
 
 from torchrl_elm.bench.plan import available, load_recipe  # noqa: E402
@@ -44,6 +43,9 @@ from torchrl_elm.bench.processes import run_measured, train_command  # noqa: E40
 from torchrl_elm.bench.stats import mean_ci  # noqa: E402
 from torchrl_elm.bench.trunks import ensure_trunk as build_trunk  # noqa: E402
 from torchrl_elm.machine import cpu_model  # noqa: E402
+from torchrl_elm.recipes import RECIPES  # noqa: E402
+
+CONFIGS = RECIPES
 
 
 def recipe_names() -> list[str]:
@@ -159,7 +161,7 @@ def _frame_budget(name: str) -> int | None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("names", nargs="*", help="recipe names (default: every recipes/configs/*.yaml)")
+    parser.add_argument("names", nargs="*", help="recipe names (default: every shipped recipe)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--jobs", type=int, default=2, help="runs at a time (one core each)")
     parser.add_argument("--out", default="results/recipes")
@@ -206,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
         runs = sorted(results[n], key=lambda r: r["seed"])
         row = build_row(n, runs, pretrain[n], _frame_budget(n))
         rows.append(row)
-        (out / f"{n}.json").write_text(json.dumps({"recipe": n, "config": f"recipes/configs/{n}.yaml",
+        (out / f"{n}.json").write_text(json.dumps({"recipe": n, "config": f"torchrl_elm/recipes/{n}.yaml",
                                                     "meta": meta, "row": row, "runs": runs}, indent=2))
     # Keep rows of recipes measured earlier (not in this invocation) in the table.
     for f in sorted(out.glob("*.json")):

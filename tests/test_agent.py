@@ -12,6 +12,7 @@ import torch
 from torchrl.envs import GymEnv
 
 import torchrl_elm
+import torchrl_elm.recipes
 from tests.hostile.helpers import figures
 from torchrl_elm import Agent
 from torchrl_elm.agent_io import evaluate_checkpoint
@@ -116,7 +117,7 @@ def test_save_and_load_round_trip_and_a_cli_run_folder_loads(tmp_path):
 
 def test_a_recipe_name_a_yaml_path_and_a_config_build_the_same_agent_config(tmp_path):
     by_name = Agent("cartpole_elm", out=str(tmp_path / "a"), **TINY).config
-    path = torchrl_elm.config.recipe_path("cartpole_elm")
+    path = torchrl_elm.recipes.recipe_path("cartpole_elm")
     assert Agent(path, out=str(tmp_path / "a"), **TINY).config == by_name
     assert Agent(by_name).config == by_name and by_name.model_kwargs["num_features"] == 1024
     assert Agent(by_name, threads=None, threshold=None).config.threads is None  # None is a value, not "unset"

@@ -23,6 +23,7 @@ from torchrl_elm.bench.stats import mean_ci, median_iqr
 from torchrl_elm.bench.table import render_markdown, rows, speedup, table_lines
 from torchrl_elm.bench.trunks import ensure_trunk
 from torchrl_elm.cli import main
+from torchrl_elm.recipes import RECIPES as RECIPE_FOLDER
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 TINY = """\
@@ -188,8 +189,8 @@ def test_a_failed_run_is_recorded_and_counted(tmp_path, capsys):
 @pytest.mark.parametrize("args,message", [
     (["--recipes", "maze_elmo"], "unknown recipe 'maze_elmo'"),
     (["--task", "maze", "--models", "elm,foo"], "unknown model 'foo'"),
-    (["--configs", "recipes/configs", "--task", "cartpole", "--models", "elm,helm"],
-     "no recipe cartpole_helm.yaml in recipes/configs; recipes of cartpole: cartpole_dqn, cartpole_elm"),
+    (["--configs", str(RECIPE_FOLDER), "--task", "cartpole", "--models", "elm,helm"],
+     f"no recipe cartpole_helm.yaml in {RECIPE_FOLDER}; recipes of cartpole: cartpole_dqn, cartpole_elm"),
     (["--task", "mars", "--models", "elm"], "unknown task 'mars'"),
     (["--recipes", "maze_elm", "--seeds", "0-x"], "--seeds must be like 0-4 or 0,2,5 (non-negative integers), got '0-x'"),
     (["--recipes", "maze_elm", "--seeds", "3-1"], "'3-1' runs backwards"),
@@ -223,7 +224,7 @@ def test_seeds_and_interleaved_order():
         ("maze_elm", 3), ("maze_helm", 3), ("maze_elm", 4), ("maze_helm", 4)]
     assert (a.task, a.model) == ("maze", "elm")
     chelm = load_recipe("object_sorting_chelm")
-    assert chelm.task == "object_sorting" and chelm.trunk == "results/trunks/digits_c16-32_32px.pt"
+    assert chelm.task == "object_sorting" and chelm.trunk == str(RECIPE_FOLDER / "trunks" / "digits_c16-32_32px.pt")
 
 
 def test_trunk_seconds_are_read_and_a_missing_builder_is_named(tmp_path):

@@ -39,7 +39,7 @@ def test_cli_version_flag_prints_the_version(capsys):
     assert capsys.readouterr().out.strip() == f"torchrl-elm {torchrl_elm.__version__}"
 
 
-def test_the_wheel_ships_py_typed_the_license_and_the_version(tmp_path):
+def test_the_wheel_ships_py_typed_the_recipes_the_license_and_the_version(tmp_path):
     src = tmp_path / "src"
     src.mkdir()
     for name in ("pyproject.toml", "README.md", "LICENSE"):
@@ -56,6 +56,7 @@ def test_the_wheel_ships_py_typed_the_license_and_the_version(tmp_path):
         metadata = email.message_from_bytes(zf.read(f"{dist_info}/METADATA"))
         license_text = zf.read(f"{dist_info}/licenses/LICENSE").decode()
     assert "torchrl_elm/py.typed" in names
+    assert {"torchrl_elm/recipes/maze_helm.yaml", "torchrl_elm/recipes/trunks/digits_c16-32_32px.pt"} <= set(names)
     assert metadata["Version"] == torchrl_elm.__version__
     assert metadata["License-Expression"] == "MIT" and metadata["License-File"] == "LICENSE"
     assert "Copyright (c) 2026 the torchrl_elm authors" in license_text

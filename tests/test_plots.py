@@ -25,9 +25,9 @@ def runs(tmp_path_factory):
     """Two CartPole seeds and one pixel maze (which logs a success rate)."""
     root = tmp_path_factory.mktemp("runs")
     for seed in (0, 1):
-        assert main(["train", "--env", "CartPole-v1", "--seed", str(seed), "--out", str(root / f"cartpole{seed}"),
+        assert main(["train", "--no-recipe", "--env", "CartPole-v1", "--seed", str(seed), "--out", str(root / f"cartpole{seed}"),
                      *TINY]) == 0
-    assert main(["train", "--env", "torchrl_elm/Maze-v0", "--out", str(root / "maze"), "--set", "env_kwargs.size=5",
+    assert main(["train", "--no-recipe", "--env", "torchrl_elm/Maze-v0", "--out", str(root / "maze"), "--set", "env_kwargs.size=5",
                  "--set", "image_size=16", *TINY]) == 0
     return root
 

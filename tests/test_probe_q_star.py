@@ -12,11 +12,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_probe_scores_a_fixed_maze_near_perfect_and_random_targets_far_lower():
     probe = load_recipe_script("probe_q_star").probe
-    maze = load_config(ROOT / "recipes" / "configs" / "maze_elm.yaml", overrides=["model_kwargs.num_features=256"])
+    maze = load_config(ROOT / "torchrl_elm" / "recipes" / "maze_elm.yaml", overrides=["model_kwargs.num_features=256"])
     row = probe(maze, train_states=600, test_states=200, seed=0)
     assert row["features"] == 256 and row["train_states"] == 600
     assert row["test_optimal_action_rate"] > 0.9  # 49 cells, every one sampled: fits Q* almost exactly
-    reach = load_config(ROOT / "recipes" / "configs" / "target_reach_helm.yaml",
+    reach = load_config(ROOT / "torchrl_elm" / "recipes" / "target_reach_helm.yaml",
                         overrides=["env_kwargs.num_targets=null", "model_kwargs.hidden_sizes=[64]",
                                    "model_kwargs.num_features=256"])
     hard = probe(reach, train_states=600, test_states=200, seed=0)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import torch
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
@@ -20,6 +22,7 @@ def test_compose_your_own_block_is_short_and_runs(tmp_path, monkeypatch):
     code = compose_block()
     assert len(code.strip().splitlines()) <= 32
     monkeypatch.chdir(tmp_path)
+    torch.manual_seed(0)  # the random policy draws from torch's RNG: unseeded, some runs never reach the goal
     namespace: dict = {}
     exec(compile(code, str(README), "exec"), namespace)
     # It trained: β moved off zero, the loss reported a finite TD error, the logger wrote a file.

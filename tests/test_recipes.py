@@ -13,7 +13,7 @@ from torchrl_elm.config import load_config
 from torchrl_elm.models import MODELS
 
 ROOT = Path(__file__).resolve().parents[1]
-CONFIGS = sorted((ROOT / "recipes" / "configs").glob("*.yaml"))
+CONFIGS = sorted((ROOT / "torchrl_elm" / "recipes").glob("*.yaml"))
 
 TINY = ["frames=120", "frames_per_batch=40", "init_random_frames=40", "encoder_fit_frames=40",
         "eval_interval=80", "eval_episodes=2", "bellman_iterations=2", "progress=false", "logger=none",
@@ -70,7 +70,7 @@ def test_config_loads_and_names_env_and_model(path):
 def test_tiny_run_writes_summary(tmp_path, name, model_kwargs):
     from torchrl_elm.train import train
 
-    cfg = load_config(ROOT / "recipes" / "configs" / f"{name}.yaml",
+    cfg = load_config(ROOT / "torchrl_elm" / "recipes" / f"{name}.yaml",
                       [*TINY, *model_kwargs, f"out={tmp_path}"])
     summary = train(cfg)
     on_disk = json.loads((tmp_path / "summary.json").read_text())

@@ -27,16 +27,20 @@ from torchrl.envs import ExplorationType, set_exploration_type
 from torchrl_elm.agent_io import evaluate_agent, load_agent
 from torchrl_elm.atomic_files import write_text_atomic
 from torchrl_elm.checkpoint import save_checkpoint
-from torchrl_elm.config import TrainConfig, load_config, recipe_path, replace_config, save_config
+from torchrl_elm.config import TrainConfig, load_config, replace_config, save_config
 from torchrl_elm.errors import TrainingFailed, TrainingInterrupted
 from torchrl_elm.learners.saved_agent import agent_state
 from torchrl_elm.pipeline import DQNAgent, ELMAgent, make_env
+from torchrl_elm.recipes import config_file
 from torchrl_elm.run_folder import CONFIG_NAME, SUMMARY_NAME
 from torchrl_elm.train import TrainingSession, resume_config
 
 
 def agent_config(source: TrainConfig | str | Path | None = None, **overrides: Any) -> TrainConfig:
-    """The TrainConfig of a config, a YAML path or a recipe name (no ``/``, no ``.yaml``), then ``overrides``.
+    """The TrainConfig of a config, a YAML path or a shipped recipe's name, then ``overrides``.
+
+    Unlike the CLI's ``train``, no source means the bare defaults (as an SB3 model's
+    constructor), not the recipe of the env and model: name the recipe to get it.
 
     Examples:
         >>> agent_config("cartpole_elm", frames=3000).frames
@@ -48,10 +52,7 @@ def agent_config(source: TrainConfig | str | Path | None = None, **overrides: An
         return replace_config(source, **overrides)
     if source is not None and not isinstance(source, (str, Path)):
         raise TypeError(f"an Agent is built from a TrainConfig, a YAML path or a recipe name, got {source!r}")
-    text = "" if source is None else str(source)
-    is_path = isinstance(source, Path) or "/" in text or text.endswith((".yaml", ".yml"))
-    return replace_config(load_config(None if source is None else source if is_path else recipe_path(text)),
-                          **overrides)
+    return replace_config(load_config(None if source is None else config_file(source)), **overrides)
 
 
 class Agent:
@@ -59,7 +60,7 @@ class Agent:
 
     Args:
         config: a :class:`~torchrl_elm.config.TrainConfig`, a YAML file, or a recipe name
-            (``"maze_helm"`` is ``recipes/configs/maze_helm.yaml``); None starts from the defaults.
+            (``"maze_helm"``, see ``torchrl-elm recipes``); None starts from the defaults.
         **overrides: any TrainConfig field, e.g. ``frames=3000, out="runs/cp"``.
 
     Everything that can reject the input (config, output folder, env, model) is checked here,

@@ -7,7 +7,9 @@ after a run started (a bug, a diverging solve, a full disk), with the unfinished
 141 when the reader of stdout went away (``torchrl-elm eval | head``).
 
 Examples:
-    torchrl-elm train --env torchrl_elm/Maze-v0 --model helm --frames 5000 --out runs/maze
+    torchrl-elm train --env torchrl_elm/Maze-v0 --model helm --out runs/maze   # the recipe maze_helm
+    torchrl-elm train --config object_sorting_lrf --seed 3                     # a recipe by name
+    torchrl-elm recipes
     torchrl-elm train --resume runs/maze
     torchrl-elm eval --checkpoint runs/maze --episodes 20 --video runs/maze/greedy.gif
     torchrl-elm plot runs/maze runs/maze-seed1 --out runs/maze.png
@@ -34,6 +36,7 @@ from torchrl_elm.config import ConfigError, LoggerName, PresetName, TrainConfig,
 from torchrl_elm.config_docs import fields_help
 from torchrl_elm.errors import NumericalFailure, TrainingFailed, TrainingInterrupted, resume_hint
 from torchrl_elm.models import MODELS
+from torchrl_elm.recipes import RECIPES, config_file, default_recipe, recipe_path, recipes
 
 EXIT_USAGE = 2
 EXIT_INTERNAL = 1
@@ -69,7 +72,10 @@ def _parser() -> argparse.ArgumentParser:
     train.add_argument("--wandb-group", help="W&B run group")
     train.add_argument("--tags", nargs="+", metavar="TAG", help="W&B run tags")
     train.add_argument("--device", choices=("cpu", "cuda"))
-    train.add_argument("--config", help="YAML file of TrainConfig fields (a recipe)")
+    train.add_argument("--config", help="YAML file of TrainConfig fields, or a shipped recipe's name (torchrl-elm "
+                                        "recipes); without it, the recipe of --env and --model when one exists")
+    train.add_argument("--no-recipe", action="store_true",
+                       help="without --config, train the bare TrainConfig defaults, not the recipe of --env/--model")
     train.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override any config field, e.g. --set ridge=0.01 --set model_kwargs.num_features=512")
     train.add_argument("--resume", metavar="DIR",
@@ -84,6 +90,8 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("--x", choices=("frames", "seconds", "both"), default="both",
                       help="x axis: environment frames, training seconds (log scale) or both (default)")
     _add_bench(sub)
+    listing = sub.add_parser("recipes", help="list the shipped recipes (tuned configs, by name)")
+    listing.add_argument("--env", help="only the recipes of this Gymnasium id")
     return parser
 
 
@@ -92,7 +100,7 @@ def _add_bench(sub) -> None:
                                          "results.md (table vs DQN) and curves.png")
     bench.add_argument("--task", help="task whose recipes <TASK>_<MODEL> to run (with --models), e.g. maze")
     bench.add_argument("--models", help="comma-separated models of --task, e.g. elm,helm,lrf,chelm,dqn")
-    bench.add_argument("--recipes", help="comma-separated recipe names (recipes/configs/<NAME>.yaml), "
+    bench.add_argument("--recipes", help="comma-separated recipe names (torchrl-elm recipes), "
                                          "instead of --task/--models")
     bench.add_argument("--configs", default=str(DEFAULT_CONFIGS), help="folder of the recipes (default: %(default)s)")
     bench.add_argument("--seeds", default="0-4", help="training seeds: 0-4, 0,2,5 or 0-2,7 (default: %(default)s)")
@@ -122,7 +130,15 @@ def _train(args: argparse.Namespace) -> int:
             raise ConfigError(f"--resume continues the run with its own config: drop {', '.join(given)}")
         agent = Agent.resume(args.resume)
     else:
-        agent = Agent(_config(args))
+        if args.no_recipe and args.config is not None:
+            raise ConfigError("--no-recipe is for runs without --config: drop one of them")
+        recipe = None if args.config is not None or args.no_recipe else default_recipe(
+            args.env or TrainConfig.env, args.model or TrainConfig.model)
+        agent = Agent(_config(args, recipe))
+        if recipe is not None:  # once everything is checked: a bad input stays one line
+            print(f"torchrl-elm: training the recipe {recipe} ({recipe_path(recipe)}), the tuned settings of "
+                  f"{agent.config.env} with {agent.config.model}; flags and --set override it, --no-recipe "
+                  "trains the bare defaults", file=sys.stderr)
     with agent:
         summary = agent.learn().summary
     print(json.dumps(summary, indent=2))
@@ -130,10 +146,12 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _config(args: argparse.Namespace) -> TrainConfig:
-    """The TrainConfig of ``train``'s options: ``--config``, then the flags, then ``--set``."""
+def _config(args: argparse.Namespace, recipe: str | None = None) -> TrainConfig:
+    """The TrainConfig of ``train``'s options: ``--config`` (a file or a recipe name) or else
+    ``recipe``, then the flags, then ``--set``."""
+    config = config_file(args.config) if args.config is not None else None if recipe is None else recipe_path(recipe)
     return load_config(
-        args.config,
+        config,
         args.overrides,
         env=args.env,
         from_pixels=args.from_pixels,
@@ -153,6 +171,20 @@ def _config(args: argparse.Namespace) -> TrainConfig:
         tags=args.tags,
         device=args.device,
     )
+
+
+def _recipes(args: argparse.Namespace) -> int:
+    shown = [r for r in recipes() if args.env is None or r.env == args.env]
+    if not shown:
+        raise ConfigError(f"no recipe trains --env {args.env!r}; envs with recipes: "
+                          f"{', '.join(sorted({r.env for r in recipes()}))}")
+    print(f"{'recipe':<28} {'env':<32} {'model':<6} {'frames':>7}  settings")
+    for r in shown:
+        settings = "env defaults: trained by --env/--model alone" if r.is_default else \
+            ", ".join(f"{k}={v}" for k, v in r.env_kwargs.items())
+        print(f"{r.name:<28} {r.env:<32} {r.model:<6} {r.frames or '':>7}  {settings}")
+    print(f"(files in {RECIPES}; train one with --config NAME)")
+    return 0
 
 
 def _eval(args: argparse.Namespace) -> int:
@@ -246,7 +278,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "bench":
             code = _bench(args, argv)
         else:
-            code = {"train": _train, "eval": _eval, "plot": _plot}[args.command](args)
+            code = {"train": _train, "eval": _eval, "plot": _plot, "recipes": _recipes}[args.command](args)
         sys.stdout.flush()
         return code
     except BrokenPipeError:

@@ -370,7 +370,7 @@ def load_config(
         loaded = _read_yaml_file(file) or {}
         if not isinstance(loaded, dict):
             raise ConfigError(f"config file {str(file)!r} must hold a mapping, got {type(loaded).__name__}")
-        data.update(loaded)
+        data.update(_paths_relative_to(file.parent, loaded))
     data.update({k: v for k, v in values.items() if v is not None})
     for item in overrides:
         keys, value = parse_override(item)
@@ -389,6 +389,16 @@ def load_config(
     preset = data.get("preset")
     defaults = PRESETS.get(preset, {}) if isinstance(preset, str) else {}  # a bad preset fails in validate
     return TrainConfig(**{**defaults, **data})
+
+
+def _paths_relative_to(folder: Path, data: dict[str, Any]) -> dict[str, Any]:
+    """A config file's relative ``model_kwargs.trunk`` resolved against the file's ``folder``
+    (a shipped recipe finds its shipped trunk wherever the package is installed)."""
+    kwargs = data.get("model_kwargs")
+    trunk = kwargs.get("trunk") if isinstance(kwargs, dict) else None
+    if not isinstance(trunk, str) or Path(trunk).is_absolute():
+        return data
+    return {**data, "model_kwargs": {**kwargs, "trunk": str(folder.resolve() / trunk)}}
 
 
 def replace_config(cfg: TrainConfig, **values: Any) -> TrainConfig:
@@ -430,24 +440,3 @@ def _read_yaml_file(file: Path) -> Any:
 def save_config(cfg: TrainConfig, path: str | Path) -> None:
     """Writes the fully resolved config as YAML."""
     Path(path).write_text(yaml.safe_dump(cfg.to_dict(), sort_keys=False))
-
-
-RECIPES = Path(__file__).resolve().parents[1] / "recipes" / "configs"
-"""Where the recipes' YAML files live (the repository's ``recipes/configs``)."""
-
-
-def recipe_path(name: str) -> Path:
-    """The YAML file of the recipe ``name``: ``"maze_helm"`` → ``recipes/configs/maze_helm.yaml``.
-
-    Raises:
-        ConfigError: for an unknown name, listing the known ones.
-
-    Examples:
-        >>> recipe_path("cartpole_elm").name
-        'cartpole_elm.yaml'
-    """
-    path = RECIPES / f"{name}.yaml"
-    if not path.is_file():
-        known = sorted(p.stem for p in RECIPES.glob("*.yaml"))
-        raise ConfigError(f"unknown recipe {name!r}; known recipes: {', '.join(known) or 'none (no recipes folder)'}")
-    return path

@@ -1,6 +1,6 @@
 """What a benchmark runs: recipes resolved from names or a task × models, seeds, run order.
 
-A recipe is ``<configs>/<name>.yaml`` (``recipes/configs`` by default), a ``TrainConfig`` file
+A recipe is ``<configs>/<name>.yaml`` (the shipped recipes by default), a ``TrainConfig`` file
 named ``<task>_<model>``. The plan runs every recipe for every seed, **interleaved**: seed 0 of
 every recipe, then seed 1, … so that a model and its baseline see the same machine load.
 
@@ -20,10 +20,11 @@ from pathlib import Path
 from typing import Any
 
 from torchrl_elm.config import ConfigError
+from torchrl_elm.recipes import RECIPES
 from torchrl_elm.safe_yaml import load_yaml
 
-DEFAULT_CONFIGS = Path("recipes") / "configs"
-"""Where recipe names resolve, relative to the working directory."""
+DEFAULT_CONFIGS = RECIPES
+"""Where recipe names resolve: the recipes shipped in the package (:mod:`torchrl_elm.recipes`)."""
 
 _SEED_ITEM = re.compile(r"^(\d+)(?:-(\d+))?$")
 
@@ -37,7 +38,8 @@ class Recipe:
         config: the YAML file.
         task: the name without its ``_<model>`` suffix (the whole name when it has none).
         model: the config's ``model`` field.
-        trunk: ``model_kwargs.trunk`` when it names a weights file (CH-ELM), else None.
+        trunk: ``model_kwargs.trunk`` when it names a weights file or a DQN run (CH-ELM), else
+            None; relative to the recipe's folder, as ``load_config`` reads it.
     """
 
     name: str
@@ -99,7 +101,8 @@ def load_recipe(name: str, configs: Path = DEFAULT_CONFIGS) -> Recipe:
         raise ConfigError(f"recipe {str(path)!r} must be a mapping with a model: field")
     trunk = (data.get("model_kwargs") or {}).get("trunk")
     model = data["model"]
-    return Recipe(name, path, split_name(name, model), model, trunk if isinstance(trunk, str) else None)
+    trunk = str(path.resolve().parent / trunk) if isinstance(trunk, str) else None
+    return Recipe(name, path, split_name(name, model), model, trunk)
 
 
 def task_recipes(task: str, models: Sequence[str], configs: Path = DEFAULT_CONFIGS) -> list[Recipe]:

@@ -1,5 +1,5 @@
 env: torchrl_elm/RockPaperScissors-v0
-env_kwargs: {opponent: uniform}
+env_kwargs: {}  # the env's defaults: a uniform opponent, its current gesture shown
 image_size: 32
 model: lrf
 model_kwargs: {num_maps: 16, filter_size: 5, pool_size: 3, pool_stride: 3}

@@ -3,7 +3,7 @@
 # Tuned: the pick of the object-sorting sweep (the other recognition task; no sweep of its own
 # yet), recipes/results/dqn_sweep/object_sorting.md.
 env: torchrl_elm/RockPaperScissors-v0
-env_kwargs: {opponent: uniform}
+env_kwargs: {}  # the env's defaults: a uniform opponent, its current gesture shown
 image_size: 32
 model: dqn
 model_kwargs: {channels: [32, 64], kernel_sizes: [5, 3], strides: [2, 2], hidden: [256]}

@@ -3,7 +3,7 @@ env_kwargs: {n_classes: 4, sort_by: color}
 image_size: 32
 model: chelm
 model_kwargs:
-  trunk: results/trunks/digits_c16-32_32px.pt
+  trunk: trunks/digits_c16-32_32px.pt  # shipped beside the recipes (recipes/pretrain_trunk.py built it)
   helm:
     hidden_sizes: [512]
     num_features: 1024

@@ -1,11 +1,14 @@
 env: torchrl_elm/RockPaperScissors-v0
-env_kwargs: {opponent: uniform}
+env_kwargs: {}  # the env's defaults: a uniform opponent, its current gesture shown
 image_size: 32
-model: helm
+model: chelm
 model_kwargs:
-  hidden_sizes: [512]
-  num_features: 2048
-  scale_s: 10.0
+  trunk: trunks/digits_c16-32_32px.pt  # shipped beside the recipes (recipes/pretrain_trunk.py built it)
+  helm:
+    hidden_sizes: [512]
+    num_features: 1024
+    scale_s: 10.0
+standardize: false
 ridge: 0.001
 frames_per_batch: 1000
 num_envs: 20

@@ -1,14 +1,11 @@
 env: torchrl_elm/RockPaperScissors-v0
-env_kwargs: {opponent: uniform}
+env_kwargs: {}  # the env's defaults: a uniform opponent, its current gesture shown
 image_size: 32
-model: chelm
+model: helm
 model_kwargs:
-  trunk: results/trunks/digits_c16-32_32px.pt
-  helm:
-    hidden_sizes: [512]
-    num_features: 1024
-    scale_s: 10.0
-standardize: false
+  hidden_sizes: [512]
+  num_features: 2048
+  scale_s: 10.0
 ridge: 0.001
 frames_per_batch: 1000
 num_envs: 20

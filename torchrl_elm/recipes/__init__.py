@@ -1,0 +1,108 @@
+"""The recipes shipped with the package: tuned ``TrainConfig`` files, found by name.
+
+A recipe is ``torchrl_elm/recipes/<task>_<model>.yaml``. Names resolve wherever the package is
+installed (``torchrl-elm train --config maze_helm``, ``Agent("maze_helm")``), and
+``torchrl-elm recipes`` lists them. A recipe whose env is at its own default settings (no
+``env_kwargs``) is **the recipe of its (env, model) pair**: ``torchrl-elm train --env E --model M``
+without ``--config`` trains it (:func:`default_recipe`). Recipes that make their env easier
+(sorting by colour, fixed targets) must be asked for by name.
+
+Relative paths inside a config file (``model_kwargs.trunk``) are relative to that file, so the
+CH-ELM recipes find the digits-pretrained trunk shipped in ``trunks/``.
+
+Examples:
+    >>> recipe_path("maze_helm").name
+    'maze_helm.yaml'
+    >>> default_recipe("torchrl_elm/Maze-v0", "helm")
+    'maze_helm'
+    >>> default_recipe("torchrl_elm/ObjectSorting-v0", "lrf") is None  # its recipe sorts by colour
+    True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+from torchrl_elm.config import ConfigError
+from torchrl_elm.safe_yaml import load_yaml
+
+RECIPES = Path(__file__).resolve().parent
+"""The folder of the shipped recipes' YAML files."""
+
+
+class UnknownRecipe(ConfigError):
+    """A recipe name that is not shipped (the message lists the known ones)."""
+
+
+@dataclass(frozen=True)
+class RecipeInfo:
+    """What ``torchrl-elm recipes`` shows of one recipe.
+
+    Args:
+        name: the file stem, ``<task>_<model>``.
+        env: the Gymnasium id it trains.
+        model: its ``model`` field.
+        env_kwargs: its difficulty knobs (empty: the env's own defaults).
+        frames: its frame budget.
+    """
+
+    name: str
+    env: str
+    model: str
+    env_kwargs: dict[str, Any]
+    frames: int | None
+
+    @property
+    def is_default(self) -> bool:
+        """Trained by ``--env ENV --model MODEL`` without ``--config`` (the env at its defaults)."""
+        return not self.env_kwargs
+
+
+def config_file(source: str | Path) -> Path:
+    """The YAML file ``source`` names: a path (it has a ``/``, ends in ``.yaml``/``.yml`` or is a
+    file) or a shipped recipe's name.
+
+    Examples:
+        >>> config_file("cartpole_elm") == RECIPES / "cartpole_elm.yaml"
+        True
+        >>> config_file("my_run.yaml")
+        PosixPath('my_run.yaml')
+    """
+    text = str(source)
+    if isinstance(source, Path) or "/" in text or text.endswith((".yaml", ".yml")) or Path(text).is_file():
+        return Path(source)
+    return recipe_path(text)
+
+
+def recipe_path(name: str) -> Path:
+    """The YAML file of the recipe ``name``.
+
+    Raises:
+        UnknownRecipe: for a name that is not shipped, listing the known ones.
+    """
+    path = RECIPES / f"{name}.yaml"
+    if "/" in name or not path.is_file():
+        raise UnknownRecipe(f"unknown recipe {name!r}; known recipes: {', '.join(r.name for r in recipes())}")
+    return path
+
+
+@cache
+def recipes() -> tuple[RecipeInfo, ...]:
+    """Every shipped recipe, by name."""
+    found = []
+    for path in sorted(RECIPES.glob("*.yaml")):
+        data = load_yaml(path.read_text()) or {}
+        found.append(RecipeInfo(path.stem, str(data.get("env", "torchrl_elm/Maze-v0")), str(data.get("model", "helm")),
+                                dict(data.get("env_kwargs") or {}), data.get("frames")))
+    return tuple(found)
+
+
+def default_recipe(env: str, model: str) -> str | None:
+    """The name of the recipe that trains ``model`` on ``env`` at the env's default settings, if any."""
+    matches = [r.name for r in recipes() if r.env == env and r.model == model and r.is_default]
+    if len(matches) > 1:  # a shipped-recipe invariant, checked by the tests
+        raise RuntimeError(f"recipes {matches} all claim ({env}, {model})")
+    return matches[0] if matches else None
