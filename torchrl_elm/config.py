@@ -69,8 +69,9 @@ class TrainConfig:
     ``strides``, ``hidden``), overriding the per-model defaults."""
     standardize: bool = True
     """Standardise every input element (pixel or state entry) by the warm-up frames' mean and std."""
-    encoder_fit_frames: int = 1000
-    """Random frames the learned encoders (helm, chelm) are fitted on before Q-learning."""
+    encoder_fit_frames: int = 4000
+    """Random frames the learned encoders (helm, chelm) are fitted on before Q-learning (at most
+    ``init_random_frames`` are collected; 1,000 left H-ELM's autoencoders too poor on the maze)."""
 
     ridge: float = 1e-3
     """Ridge λ of the head, relative to the normalised Gram matrix G/n."""
@@ -117,8 +118,9 @@ class TrainConfig:
     """Envs stepped together (one Gymnasium vector env): the policy and the encoder run once per
     batch of ``num_envs`` observations, and evaluations play all their episodes at once. ε still
     decays per frame, so frame counts stay comparable across ``num_envs``."""
-    init_random_frames: int = 1000
-    """Frames of the uniform random policy before the first solve."""
+    init_random_frames: int = 4000
+    """Frames of the uniform random policy before the first solve (the standardisation's and the
+    encoder fit's data; the recipes of recognition tasks need only 500)."""
     buffer_size: int = 100_000
     """Replay buffer capacity in transitions."""
     replay_storage: Literal["memory", "memmap"] = "memory"

@@ -93,12 +93,12 @@ def _build_chelm(*, trunk: Any = None, trunk_kwargs: dict[str, Any] | None = Non
 register_model(ModelSpec("elm", "basic ELM: random projection + activation", RandomFeatures,
                          {"num_features": 1024, "activation": "tanh"}))
 register_model(ModelSpec("helm", "H-ELM: stacked ELM sparse autoencoders + a random tanh layer", HELMEncoder,
-                         {"hidden_sizes": (256, 256), "num_features": 1024}))
+                         {"hidden_sizes": (512,), "num_features": 1024, "scale_s": 10.0}))
 register_model(ModelSpec("lrf", "LRF-ELM: random orthogonal conv filters + square-root pooling", LRFEncoder,
                          {"num_maps": 8, "filter_size": 5, "pool_size": 3, "pool_stride": 4}, image_only=True))
 register_model(ModelSpec(
     "chelm", "CH-ELM: a frozen CNN trunk (random, pre-trained, or a DQN run's) + H-ELM", _build_chelm,
-    {"helm": {"hidden_sizes": (256,), "num_features": 1024}},
+    {"helm": {"hidden_sizes": (512,), "num_features": 1024, "scale_s": 10.0}},
     image_only=True,
 ))
 register_model(ModelSpec(

@@ -1,0 +1,92 @@
+"""Does ``torchrl-elm train --env E --model M`` learn without ``--config``? Runs the line, seeds × pairs.
+
+    python recipes/check_defaults.py --pairs torchrl_elm/Maze-v0:helm torchrl_elm/Maze-v0:chelm --seeds 0-4
+    python recipes/check_defaults.py --out results/defaults --resume     # keep finished runs
+
+Each run is the line a new user types — ``python -m torchrl_elm train --env E --model M --seed S
+--out DIR`` plus ``--set progress=false --set threads=1`` — so a pair with a shipped recipe trains
+that recipe (the CLI says so on stderr) and any other pair the bare ``TrainConfig`` defaults. A
+run passes when its held-out final evaluation reaches the env's threshold. ``--jobs`` runs go at
+once, one core each. Writes ``OUT/results.json`` and prints a Markdown table (seeds passed,
+held-out return, frames and seconds to threshold, what was trained).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # this checkout's torchrl_elm when run as a script
+
+from torchrl_elm.bench.plan import parse_seeds  # noqa: E402
+from torchrl_elm.bench.processes import run_measured  # noqa: E402
+from torchrl_elm.machine import machine_info  # noqa: E402
+from torchrl_elm.recipes import default_recipe  # noqa: E402
+
+DEFAULT_PAIRS = [f"torchrl_elm/{env}:{model}" for env in ("Maze-v0", "RockPaperScissors-v0")
+                 for model in ("elm", "helm", "lrf", "chelm")]
+
+
+def run_pair(env: str, model: str, seed: int, out: Path, resume: bool) -> dict[str, Any]:
+    """One ``train --env --model`` run (or its finished folder with ``resume``); its summary's figures."""
+    run_dir = out / f"{env.replace('/', '_')}_{model}" / f"s{seed}"
+    summary_file = run_dir / "summary.json"
+    if not (resume and summary_file.is_file()):
+        cmd = [sys.executable, "-m", "torchrl_elm", "train", "--env", env, "--model", model, "--seed", str(seed),
+               "--out", str(run_dir), "--set", "progress=false", "--set", "threads=1"]
+        measured = run_measured(cmd, cwd=ROOT, log_path=run_dir.parent / f"s{seed}.log")
+        if measured.exit_code != 0 or not summary_file.is_file():
+            return {"env": env, "model": model, "seed": seed, "error": f"exit code {measured.exit_code}"}
+    s = json.loads(summary_file.read_text())
+    passed = s["threshold"] is not None and s["eval_return_mean"] >= s["threshold"]
+    return {"env": env, "model": model, "seed": seed, "recipe": default_recipe(env, model), "passed": passed,
+            **{k: s[k] for k in ("eval_return_mean", "eval_success_rate", "threshold", "solve_frames",
+                                 "solve_seconds", "frames", "train_seconds")}}
+
+
+def table(runs: list[dict[str, Any]]) -> str:
+    """One Markdown row per (env, model)."""
+    lines = ["| env | model | trained | seeds passed | held-out return (mean) | median frames / s to threshold |",
+             "| --- | --- | --- | ---: | ---: | ---: |"]
+    pairs = dict.fromkeys((r["env"], r["model"]) for r in runs)
+    for env, model in pairs:
+        rs = [r for r in runs if (r["env"], r["model"]) == (env, model)]
+        ok = [r for r in rs if "error" not in r]
+        solved = [r for r in ok if r["solve_frames"] is not None]
+        med = (f"{statistics.median(r['solve_frames'] for r in solved):,.0f} / "
+               f"{statistics.median(r['solve_seconds'] for r in solved):.1f}") if solved else "–"
+        ret = f"{statistics.mean(r['eval_return_mean'] for r in ok):.2f}" if ok else "–"
+        trained = f"recipe `{ok[0]['recipe']}`" if ok and ok[0]["recipe"] else "bare defaults"
+        errors = len(rs) - len(ok)
+        passed = f"{sum(r['passed'] for r in ok)}/{len(rs)}" + (f" ({errors} failed)" if errors else "")
+        lines.append(f"| {env} | {model} | {trained} | {passed} | {ret} | {med} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pairs", nargs="+", default=DEFAULT_PAIRS, metavar="ENV:MODEL")
+    parser.add_argument("--seeds", default="0-4")
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "defaults")
+    parser.add_argument("--resume", action="store_true", help="keep runs that already have a summary.json")
+    args = parser.parse_args(argv)
+    pairs = [p.rsplit(":", 1) for p in args.pairs]
+    work = [(env, model, seed) for seed in parse_seeds(args.seeds) for env, model in pairs]  # seed-major
+    with ThreadPoolExecutor(args.jobs) as pool:
+        runs = list(pool.map(lambda w: run_pair(*w, args.out, args.resume), work))
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.json").write_text(json.dumps({"machine": machine_info(), "command": sys.argv,
+                                                      "runs": runs}, indent=1))
+    print(table(runs))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
