@@ -3,7 +3,8 @@
 
 Exit codes: 0 done; 2 bad input (one line on stderr, nothing written); 1 an internal failure
 after a run started (a bug, a diverging solve, a full disk), with the unfinished run kept for
-``--resume``, or a ``bench`` whose table is written but where some run failed; 128 + N when signal N (SIGINT 2, SIGTERM 15) stopped a run after checkpointing it;
+``--resume``, or a ``bench`` whose table is written but where some run failed, or a data-parallel
+rank that lost another (a collective timed out); 128 + N when signal N (SIGINT 2, SIGTERM 15) stopped a run after checkpointing it;
 141 when the reader of stdout went away (``torchrl-elm eval | head``).
 
 Examples:
@@ -34,7 +35,7 @@ from torchrl_elm import __version__
 from torchrl_elm.bench.plan import DEFAULT_CONFIGS
 from torchrl_elm.config import ConfigError, LoggerName, PresetName, TrainConfig, load_config
 from torchrl_elm.config_docs import fields_help
-from torchrl_elm.errors import NumericalFailure, TrainingFailed, TrainingInterrupted, resume_hint
+from torchrl_elm.errors import CollectiveFailed, NumericalFailure, TrainingFailed, TrainingInterrupted, resume_hint
 from torchrl_elm.models import MODELS
 from torchrl_elm.recipes import RECIPES, config_file, default_recipe, recipe_path, recipes
 
@@ -122,6 +123,7 @@ _RESUME_ALONE = ("env", "from_pixels", "obs_key", "preset", "model", "frames", "
 def _train(args: argparse.Namespace) -> int:
     """Trains through :class:`torchrl_elm.Agent`, the Python API's code path."""
     from torchrl_elm.agent import Agent
+    from torchrl_elm.distributed import rank0
 
     if args.resume is not None:
         given = [f"--{name.replace('_', '-')}" for name in _RESUME_ALONE if getattr(args, name) is not None]
@@ -141,6 +143,8 @@ def _train(args: argparse.Namespace) -> int:
                   "trains the bare defaults", file=sys.stderr)
     with agent:
         summary = agent.learn().summary
+        if not rank0():  # rank 0 reports the run (its summary is every rank's)
+            return 0
     print(json.dumps(summary, indent=2))
     print(f"results: {summary['out']}/summary.json, config.yaml, checkpoint.pt")
     return 0
@@ -286,6 +290,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except TrainingInterrupted as err:
         _error(f"interrupted: {err}; {resume_hint(err)}")
         return 128 + err.signum
+    except CollectiveFailed as err:
+        _error(f"error: {err}")
+        return EXIT_INTERNAL
     except TrainingFailed as err:
         if err.__cause__ is not None and not isinstance(err, NumericalFailure):  # a bug: show where
             traceback.print_exception(err.__cause__, file=sys.stderr)

@@ -176,6 +176,10 @@ class TrainConfig:
     checkpoint_every: int = 20
     """Solves between two checkpoints of the unfinished run (what ``train --resume`` continues
     from); 0 writes none, though SIGINT / SIGTERM still checkpoint before the run exits."""
+    dist_timeout_s: float = 60.0
+    """Seconds a rank of a data-parallel run (``torchrun ... -m torchrl_elm train``) waits in a
+    collective before the run ends with an error naming it: longer than rank 0's slowest
+    evaluation, which the other ranks wait for."""
 
     def __post_init__(self) -> None:
         validate(self)
@@ -286,6 +290,8 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"bellman_tol must be in (0, 1), got {cfg.bellman_tol!r}")
     if cfg.eval_first is not None and cfg.eval_first < 1:
         raise ConfigError(f"eval_first must be >= 1 or None, got {cfg.eval_first!r}")
+    if cfg.dist_timeout_s <= 0:
+        raise ConfigError(f"dist_timeout_s must be > 0, got {cfg.dist_timeout_s!r}")
     if cfg.lr <= 0:
         raise ConfigError(f"lr must be > 0, got {cfg.lr!r}")
     if cfg.target_tau is not None and not 0 < cfg.target_tau <= 1:

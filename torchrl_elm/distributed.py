@@ -16,18 +16,27 @@ Examples:
     (False, True)
 
     Started by ``torchrun --nproc-per-node 2 script.py``, ``init_gloo()`` reads the rank, the
-    world size and the rendezvous from the environment torchrun sets.
+    world size and the rendezvous from the environment torchrun sets; ``torchrun ... -m
+    torchrl_elm train`` does it itself (:func:`join_launch`). Every collective here goes through
+    :func:`collective`, so a rank that died ends the others with a
+    :class:`~torchrl_elm.errors.CollectiveFailed` naming the collective, not a hang.
 """
 
 from __future__ import annotations
 
 import contextlib
 import datetime
+import os
 from collections.abc import Iterator
+from typing import TYPE_CHECKING, Any
 
+import torch
 import torch.distributed as dist
 
-from torchrl_elm.modules.normal_equations import NormalEquations
+from torchrl_elm.errors import CollectiveFailed, one_line
+
+if TYPE_CHECKING:
+    from torchrl_elm.modules.normal_equations import NormalEquations
 
 
 def init_gloo(
@@ -62,6 +71,78 @@ def is_distributed() -> bool:
 def rank0() -> bool:
     """Whether this process writes the run's files: rank 0, or the only process."""
     return not is_distributed() or dist.get_rank() == 0
+
+
+def rank() -> int:
+    """This process's rank (0 when not distributed)."""
+    return dist.get_rank() if is_distributed() else 0
+
+
+def world_size() -> int:
+    """Number of processes in the run (1 when not distributed)."""
+    return dist.get_world_size() if is_distributed() else 1
+
+
+def join_launch(timeout_s: float) -> bool:
+    """Joins the gloo group of a ``torchrun`` launch (``WORLD_SIZE`` > 1 in the environment); whether it did.
+
+    Nothing happens outside such a launch, or when a process group exists already (the caller's).
+    """
+    if is_distributed() or int(os.environ.get("WORLD_SIZE", "1")) <= 1:
+        return False
+    init_gloo(timeout_s=timeout_s)
+    return True
+
+
+@contextlib.contextmanager
+def collective(what: str) -> Iterator[None]:
+    """Turns a failed ``torch.distributed`` call in the block into :class:`~torchrl_elm.errors.CollectiveFailed`.
+
+    Gloo raises a bare RuntimeError when a collective times out or a peer's connection closes;
+    the run ends with one line naming ``what`` instead.
+    """
+    try:
+        yield
+    except RuntimeError as err:
+        raise CollectiveFailed(f"the {what} collective failed on rank {dist.get_rank()} ({one_line(err)[:160]}): "
+                               "a rank probably died, or stalled past dist_timeout_s; see its log") from err
+
+
+def broadcast_object(obj: Any, what: str) -> Any:
+    """Rank 0's ``obj`` on every rank (``obj`` itself when not distributed)."""
+    if not is_distributed():
+        return obj
+    box = [obj]
+    with collective(what):
+        dist.broadcast_object_list(box, src=0)
+    return box[0]
+
+
+def gather_objects(obj: Any, what: str) -> list[Any]:
+    """Every rank's ``obj``, in rank order (``[obj]`` when not distributed)."""
+    if not is_distributed():
+        return [obj]
+    gathered = [None] * dist.get_world_size()
+    with collective(what):
+        dist.all_gather_object(gathered, obj)
+    return gathered
+
+
+def any_rank(flag: bool, what: str) -> bool:
+    """Whether ``flag`` is true on some rank (``flag`` when not distributed)."""
+    if not is_distributed():
+        return flag
+    value = torch.tensor(int(flag))
+    with collective(what):
+        dist.all_reduce(value, op=dist.ReduceOp.MAX)
+    return bool(value)
+
+
+def broadcast_module_(module: torch.nn.Module, what: str) -> torch.nn.Module:
+    """Loads rank 0's state (parameters and buffers) into ``module`` on every rank; returns it."""
+    if is_distributed():
+        module.load_state_dict(broadcast_object(module.state_dict() if rank0() else None, what))
+    return module
 
 
 @contextlib.contextmanager

@@ -5,7 +5,8 @@ Bad input (exit code 2) is :class:`~torchrl_elm.config.ConfigError`, :class:`Run
 raised before a run starts. Once a run has started, a failure is not the user's input:
 :class:`TrainingFailed` (exit code 1; :class:`NumericalFailure` when the solve diverged), and a
 signal is :class:`TrainingInterrupted` (exit code 128 + the signal number). Both name the
-folder that ``torchrl-elm train --resume`` continues from.
+folder that ``torchrl-elm train --resume`` continues from. In a data-parallel run, a rank that
+died ends the others with :class:`CollectiveFailed` (exit code 1).
 
 Examples:
     >>> err = NumericalFailure("the solve diverged", frames=1200, checkpoint_frames=800, resume_dir="runs/r1")
@@ -46,6 +47,14 @@ class TrainingFailed(RuntimeError):
 
 class NumericalFailure(TrainingFailed):
     """The closed-form solve (or DQN's loss) diverged or overflowed (the message names the setting to change)."""
+
+
+class CollectiveFailed(Exception):
+    """A ``torch.distributed`` collective of a data-parallel run timed out or lost a rank (exit code 1).
+
+    Another rank probably died or stalled for longer than ``dist_timeout_s``; the message names
+    the collective, and the other ranks' logs say why.
+    """
 
 
 class TrainingInterrupted(Exception):

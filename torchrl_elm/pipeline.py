@@ -35,6 +35,7 @@ from torchrl.objectives import DQNLoss
 from torchrl_elm.action_product import ProductActionDiscretizer, joint_action_count
 from torchrl_elm.atari import END_OF_LIFE
 from torchrl_elm.config import ConfigError, TrainConfig
+from torchrl_elm.distributed import is_distributed
 from torchrl_elm.env_wrappers import make_gym_env
 from torchrl_elm.models import MODELS
 from torchrl_elm.modules import FeatureModule, LstsqHead, QNetwork, Standardized
@@ -279,6 +280,7 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> ELMAgent | DQNAgent:
         bellman_iterations=cfg.bellman_iterations,
         bellman_tol=cfg.bellman_tol,
         decay=cfg.decay,
+        all_reduce_stats=is_distributed(),  # data-parallel: every rank solves the β of all ranks' data
     )
     exploration, greedy, policy = _policies(cfg, actor, loss, action_spec)
     return ELMAgent(encoder, head, actor, exploration, greedy, policy, loss, key)

@@ -17,9 +17,12 @@ from typing import Any
 import torch
 
 from torchrl_elm.config import ConfigError, TrainConfig
+from torchrl_elm.distributed import gather_objects, join_launch, rank, rank0, world_size
+from torchrl_elm.errors import RunFolderError
 from torchrl_elm.evaluation import eval_seeds
 from torchrl_elm.learners import make_learner, warmup_frames
 from torchrl_elm.loggers import check_logger
+from torchrl_elm.models import MODELS
 from torchrl_elm.pipeline import make_env, make_eval_env
 from torchrl_elm.run_folder import RunFolder
 from torchrl_elm.stop_signals import stop_requests
@@ -36,6 +39,72 @@ def _check_budget(cfg: TrainConfig, warmup: int) -> None:
     if cfg.buffer_size < batch:
         raise ConfigError(f"buffer_size={cfg.buffer_size} cannot hold one batch of {batch} transitions "
                           "(the warm-up frames or frames_per_batch)")
+
+
+def _check_data_parallel(cfg: TrainConfig, *, resume: bool) -> None:
+    """Under ``torchrun``: what is not data-parallel is refused, and every rank must have rank 0's config.
+
+    The check gathers every rank's config (its ``seed`` and ``progress`` aside) and rank 0's
+    own verdict on the output folder, so all ranks raise the same ConfigError, none hangs.
+    """
+    world = world_size()
+    if world == 1:
+        return
+    problem = None
+    if resume:
+        problem = (f"train --resume of a data-parallel run (world_size={world}) is not supported: a rank's "
+                   "replay lives only in its process, so start the run again")
+    elif MODELS[cfg.model].gradient:
+        problem = f"model {cfg.model!r} (DQN's gradient steps) is not data-parallel: train it in one process"
+    elif cfg.loss_mode != "fitted_q":
+        problem = f"loss_mode={cfg.loss_mode!r} is not data-parallel: use loss_mode=fitted_q under torchrun"
+    elif cfg.frames_per_batch % (cfg.num_envs * world):
+        problem = (f"frames_per_batch={cfg.frames_per_batch} must be a multiple of num_envs × world_size = "
+                   f"{cfg.num_envs * world}: the ranks collect equal shares of each batch")
+    elif rank0():
+        try:
+            RunFolder(cfg.output_dir()).check()
+            check_logger(cfg)
+        except (ConfigError, RunFolderError, ImportError) as err:
+            problem = str(err)
+    mine = {k: v for k, v in cfg.to_dict().items() if k not in ("seed", "progress")}
+    gathered = gather_objects((mine, problem), "start-up config check")
+    reference, problem = gathered[0][0], next((p for _, p in gathered if p is not None), None)
+    differing = sorted({k for other, _ in gathered[1:] for k in reference if other.get(k) != reference[k]})
+    if differing:
+        raise ConfigError(f"the ranks' configs differ in {', '.join(differing)}: every rank of a data-parallel "
+                          "run needs rank 0's config (seed aside)")
+    if problem is not None:
+        raise ConfigError(problem)
+
+
+class FollowerRun:
+    """What a rank other than 0 has for a run folder: nothing is logged, checkpointed or written.
+
+    Args:
+        target: the run's ``--out`` (rank 0 writes it).
+    """
+
+    logger = None
+    resume_payload = None
+    finished_summary = None
+    resume_dir = None
+
+    def __init__(self, target: Path) -> None:
+        self.target = self.path = target
+
+    def checkpoint(self, payload: dict[str, Any]) -> None:
+        """Writes nothing (rank 0 checkpoints)."""
+
+    def finish(self, checkpoint: dict[str, Any], summary: dict[str, Any]) -> Path:
+        """Writes nothing (rank 0 writes the run folder); the target."""
+        return self.target
+
+    def __enter__(self) -> FollowerRun:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        pass
 
 
 class TrainingSession:
@@ -58,20 +127,29 @@ class TrainingSession:
     """
 
     def __init__(self, cfg: TrainConfig, *, resume: bool = False) -> None:
-        _check_budget(cfg, warmup_frames(cfg))
         self.folder = RunFolder(cfg.output_dir())
-        self.folder.check(resume=resume)
-        check_logger(cfg)
+        self._own_group = join_launch(cfg.dist_timeout_s)
+        try:
+            _check_data_parallel(cfg, resume=resume)  # first: a rank that failed alone would leave the others waiting
+            _check_budget(cfg, warmup_frames(cfg))
+            if rank0():  # the other ranks write nothing
+                self.folder.check(resume=resume)
+                check_logger(cfg)
+        except BaseException:
+            self._leave_group()
+            raise
         if cfg.threads is not None:
             torch.set_num_threads(cfg.threads)
-        torch.manual_seed(cfg.seed)
+        seed = cfg.seed + rank() * cfg.num_envs  # each rank its own envs and exploration; the encoder is rank 0's
+        torch.manual_seed(seed)
         self.resume, self.started = resume, False
-        self.env = make_env(cfg, seed=cfg.seed, num_envs=cfg.num_envs)
+        self.env = make_env(cfg, seed=seed, num_envs=cfg.num_envs)
         try:
             self.learner = make_learner(cfg, self.env)
-            self.eval_env = make_eval_env(cfg, eval_seeds(cfg.seed, cfg.eval_episodes))
+            self.eval_env = make_eval_env(cfg, eval_seeds(cfg.seed, cfg.eval_episodes)) if rank0() else None
         except BaseException:
             self.env.close()
+            self._leave_group()
             raise
         self._run = TrainingLoop(cfg, self.learner, self.env, self.eval_env)
 
@@ -96,7 +174,8 @@ class TrainingSession:
             _check_budget(dataclasses.replace(self.cfg, frames=frames), warmup_frames(self.cfg))
             self._run.set_budget(frames)
         self.started = True
-        with self.folder.open(self.cfg, resume=self.resume) as run, stop_requests() as stop:
+        run = self.folder.open(self.cfg, resume=self.resume) if rank0() else FollowerRun(self.folder.target)
+        with run, stop_requests() as stop:
             return self._run.execute(run, stop)
 
     def extend(self, frames: int) -> dict[str, Any]:
@@ -106,14 +185,22 @@ class TrainingSession:
         if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
             raise ValueError(f"frames must be a positive int, got {frames!r}")
         self._run.set_budget(self.frames + frames)
-        with self.folder.reopen_finished(self.cfg, step=self.frames) as run, stop_requests() as stop:
+        run = self.folder.reopen_finished(self.cfg, step=self.frames) if rank0() else FollowerRun(self.folder.target)
+        with run, stop_requests() as stop:
             return self._run.execute(run, stop, more=True)
 
     def close(self) -> None:
-        """Shuts the collector down and closes the envs."""
+        """Shuts the collector down, closes the envs and leaves the process group it joined."""
         self._run.close()
         self.env.close()
-        self.eval_env.close()
+        if self.eval_env is not None:
+            self.eval_env.close()
+        self._leave_group()
+
+    def _leave_group(self) -> None:
+        if self._own_group:
+            torch.distributed.destroy_process_group()
+            self._own_group = False
 
 
 def train(cfg: TrainConfig, *, resume: bool = False) -> dict[str, Any]:

@@ -7,6 +7,13 @@ run the same collector, evaluation schedule, checkpoints and summary. A run work
 folder of :mod:`torchrl_elm.run_folder`, checkpoints there every ``checkpoint_every`` solves and
 on SIGINT / SIGTERM (at a batch boundary), and replaces its ``--out`` folder only when it has
 finished. :mod:`torchrl_elm.train` builds and owns it.
+
+Data-parallel (``torchrun``, ``world_size`` ranks): the frame counts of the config (``frames``,
+``frames_per_batch``, the warm-up, ``buffer_size``, ``eps_frames``, ``eval_interval``) are those of
+all ranks together, each rank collecting and holding its ``1 / world_size`` share, so a config
+trains the same budget at any world size. Rank 0 alone evaluates (its score, broadcast, drives
+every rank's schedule, so all stop together), logs and writes the run folder; a data-parallel
+run writes no periodic checkpoints, as it cannot be resumed.
 """
 
 from __future__ import annotations
@@ -22,9 +29,10 @@ from torchrl.collectors import Collector
 
 from torchrl_elm.checkpoint import rng_state, set_rng_state
 from torchrl_elm.config import TrainConfig
+from torchrl_elm.distributed import any_rank, broadcast_object, rank0, world_size
 from torchrl_elm.divergence import Diverged
 from torchrl_elm.episodes import finished_episodes
-from torchrl_elm.errors import TrainingFailed, TrainingInterrupted, one_line
+from torchrl_elm.errors import CollectiveFailed, TrainingFailed, TrainingInterrupted, one_line
 from torchrl_elm.eval_schedule import EvalSchedule
 from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate, final_eval_seeds
 from torchrl_elm.learners import Learner, warmup_frames
@@ -66,6 +74,8 @@ class TrainingLoop:
         self.run: RunFolder | None = None
         self.stop: StopRequest | None = None
         self.agent = learner.agent
+        self.world = world_size()
+        self.resumable = self.world == 1  # a rank's replay is in its process alone
         self.periodic_seeds = eval_seeds(cfg.seed, cfg.eval_episodes)
         self.schedule = EvalSchedule(interval=cfg.eval_interval, total_frames=cfg.frames,
                                      threshold=resolved_threshold(cfg), stop_on_solve=cfg.stop_on_solve,
@@ -110,7 +120,7 @@ class TrainingLoop:
 
     def _more(self) -> dict[str, Any]:
         self.clock.start()
-        if self.cfg.checkpoint_every:  # a failure in the new budget resumes from here, not from frame 0
+        if self.cfg.checkpoint_every and self.resumable:  # a failure in the new budget resumes from here
             self._checkpoint()
         self._loop()
         return self._finish()
@@ -119,7 +129,7 @@ class TrainingLoop:
         """``body(*args)``, with a failure turned into TrainingFailed (keeping the last checkpoint)."""
         try:
             return body(*args)
-        except (TrainingFailed, TrainingInterrupted):
+        except (TrainingFailed, TrainingInterrupted, CollectiveFailed):
             raise
         except KeyboardInterrupt:  # a second signal: stop now, keep the last checkpoint
             raise TrainingInterrupted(signal.SIGINT, checkpoint_frames=self.checkpoint_frames,
@@ -135,7 +145,7 @@ class TrainingLoop:
             self.collector = self.batch_iterator = None
 
     def _resume_dir(self) -> str | None:
-        return str(self.run.target) if self.run.resume_dir else None
+        return str(self.run.target) if self.resumable and self.run.resume_dir else None
 
     def _time_modules(self) -> None:
         for phase, module in self.learner.timed_modules().items():  # their share, inside the phases
@@ -151,12 +161,13 @@ class TrainingLoop:
         self._time_modules()
         self.clock.start()
         with self.times.phase("warm_up"):
-            frames = warmup_frames(cfg)
+            share = cfg.num_envs * self.world  # this rank's share, in whole steps of its envs
+            frames = -(-warmup_frames(cfg) // share) * cfg.num_envs
             collector = Collector(self.env, None, frames_per_batch=frames, total_frames=frames)  # None: random
             batch = next(iter(collector))
             collector.shutdown()
             flat = self._guarded(self.learner.warm_up, batch)
-            self.frames = batch.numel()
+            self.frames = batch.numel() * self.world
             tic = time.perf_counter()
             self._update()
         self._log_update(flat, time.perf_counter() - tic, frames_before=0)
@@ -165,7 +176,7 @@ class TrainingLoop:
     def _collector(self) -> Collector:
         """An endless collector: the loop stops at the budget, so the collector never closes the env
         and a later budget (:meth:`set_budget`) goes on from the same step."""
-        collector = Collector(self.env, self.agent.policy, frames_per_batch=self.cfg.frames_per_batch,
+        collector = Collector(self.env, self.agent.policy, frames_per_batch=self.cfg.frames_per_batch // self.world,
                               total_frames=-1, auto_register_policy_transforms=True)
         self.batch_iterator = iter(collector)
         return collector
@@ -175,29 +186,31 @@ class TrainingLoop:
         progress = _progress(cfg, self.frames)
         try:
             while self.frames < cfg.frames:
-                if self.stop.signum is not None:
-                    self._checkpoint()
-                    raise TrainingInterrupted(self.stop.signum, checkpoint_frames=self.checkpoint_frames,
-                                              resume_dir=self._resume_dir())
+                if any_rank(self.stop.signum is not None, "stop-request check"):
+                    if self.resumable:
+                        self._checkpoint()
+                    raise TrainingInterrupted(self.stop.signum or signal.SIGTERM,
+                                              checkpoint_frames=self.checkpoint_frames, resume_dir=self._resume_dir())
                 with self.times.phase("collect"):
                     batch = next(self.batch_iterator)
                 with self.times.phase("store"):
                     flat = self._guarded(self.learner.store, batch)
-                self.frames += flat.numel()
+                collected = flat.numel() * self.world  # every rank collects as many
+                self.frames += collected
                 self.batches += 1
-                agent.exploration.step(flat.numel())
+                agent.exploration.step(collected)
                 tic = time.perf_counter()
                 with self.times.phase(self.learner.update_phase):
                     self._update()
                 train_metrics = self._log_update(flat, time.perf_counter() - tic,
-                                                 frames_before=self.frames - flat.numel())
-                progress.update(flat.numel())
+                                                 frames_before=self.frames - collected)
+                progress.update(collected)
                 last = self.episode_returns[-10:]
                 progress.set_postfix(ret=sum(last) / len(last) if last else float("nan"),
                                      eps=train_metrics["train/epsilon"])
                 if self.schedule.due(self.frames) and self._evaluate_and_stop():
                     break
-                if cfg.checkpoint_every and self.batches % cfg.checkpoint_every == 0:
+                if cfg.checkpoint_every and self.resumable and self.batches % cfg.checkpoint_every == 0:
                     self._checkpoint()
         finally:
             progress.close()
@@ -221,18 +234,27 @@ class TrainingLoop:
         self.clock.pause()
         tic = time.perf_counter()
         with self.times.phase("eval"):
-            result = _evaluate(self.agent, self.eval_env, self.periodic_seeds)
-        metrics = {f"eval/{k}": v for k, v in result.as_metrics().items()}
-        log_metrics(self.run.logger, {**metrics, "eval/seconds": time.perf_counter() - tic}, self.frames)
-        stop = self.schedule.record(self.frames, seconds=self.clock.seconds, score=result.return_mean)
+            score = None
+            if rank0():
+                result = _evaluate(self.agent, self.eval_env, self.periodic_seeds)
+                metrics = {f"eval/{k}": v for k, v in result.as_metrics().items()}
+                log_metrics(self.run.logger, {**metrics, "eval/seconds": time.perf_counter() - tic}, self.frames)
+                score = result.return_mean
+            score = broadcast_object(score, "evaluation score broadcast")  # the ranks wait for rank 0's evaluation
+        stop = self.schedule.record(self.frames, seconds=self.clock.seconds, score=score)
         if self.schedule.solve_frames == self.frames:
             log.info("solved at %d frames, %.1f s", self.frames, self.clock.seconds)
         self.clock.start()
         return stop
 
     def _finish(self) -> dict[str, Any]:
-        cfg, agent = self.cfg, self.agent
+        """Rank 0's final evaluation, summary and run folder; every rank returns rank 0's summary."""
         self.clock.pause()
+        summary = self._finish_run_folder() if rank0() else None
+        return broadcast_object(summary, "final summary broadcast")
+
+    def _finish_run_folder(self) -> dict[str, Any]:
+        cfg, agent = self.cfg, self.agent
         # The periodic evaluations picked the stopping point, so the reported figures come from a
         # final evaluation on held-out seeds (``torchrl-elm eval`` replays the same seeds).
         final_seeds = final_eval_seeds(cfg.seed, cfg.eval_episodes)
@@ -249,7 +271,10 @@ class TrainingLoop:
             "env": cfg.env,
             "model": cfg.model,
             "seed": cfg.seed,
-            "frames": self.frames,
+            "frames": self.frames,  # of all ranks together
+            "frames_per_rank": self.frames // self.world,
+            "world_size": self.world,
+            "collectors": 1,  # per rank
             "num_envs": cfg.num_envs,
             "train_seconds": self.clock.seconds,
             "eval_episodes": cfg.eval_episodes,
@@ -292,6 +317,7 @@ class TrainingLoop:
             "config": self.cfg.to_dict(),
             **self.learner.state_dict(),
             "frames": self.frames,
+            "world_size": self.world,
             "rng": rng_state(),
         }
         if resume:
@@ -331,4 +357,5 @@ class TrainingLoop:
 def _progress(cfg: TrainConfig, initial: int):
     from tqdm.auto import tqdm
 
-    return tqdm(total=cfg.frames, initial=initial, disable=not cfg.progress, unit="frame", dynamic_ncols=True)
+    return tqdm(total=cfg.frames, initial=initial, disable=not (cfg.progress and rank0()), unit="frame",
+                dynamic_ncols=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -12,8 +13,9 @@ from torchrl.data import TensorDictReplayBuffer
 from torchrl.envs import EnvBase
 
 from torchrl_elm.config import TrainConfig
+from torchrl_elm.distributed import broadcast_module_, rank0, world_size
 from torchrl_elm.divergence import Diverged, numerical_failure
-from torchrl_elm.errors import NumericalFailure, one_line
+from torchrl_elm.errors import CollectiveFailed, NumericalFailure, one_line
 from torchrl_elm.gram_replay import GramTrackedReplay
 from torchrl_elm.learners.saved_agent import SavedAgent
 from torchrl_elm.pipeline import ELMAgent, make_agent
@@ -27,6 +29,11 @@ class ClosedFormLearner(SavedAgent):
     pixels, and solves never re-run the encoder. Fitted-Q over the whole replay keeps the Gram
     matrix in step with the buffer (:class:`~torchrl_elm.gram_replay.GramTrackedReplay`);
     otherwise the buffer is a plain TorchRL one and every solve reads it (or a sample of it).
+
+    Data-parallel (a process group is initialised): every rank holds its ``1 / world_size`` share
+    of ``buffer_size``, the loss sums the ranks' statistics at every solve (so β is the same on
+    every rank), and the encoder is fitted on rank 0's warm-up frames and broadcast, the same
+    on every rank to the bit.
 
     Examples:
         >>> from torchrl_elm.config import load_config
@@ -46,10 +53,11 @@ class ClosedFormLearner(SavedAgent):
         self.cfg = cfg
         self.agent: ELMAgent = make_agent(cfg, env)
         self.tracked = cfg.loss_mode == "fitted_q" and cfg.solve_sample_size is None
+        share = dataclasses.replace(cfg, buffer_size=-(-cfg.buffer_size // world_size()))  # this rank's
         if self.tracked:
-            self._store = GramTrackedReplay(self.agent.loss, capacity=cfg.buffer_size, storage=make_storage(cfg))
+            self._store = GramTrackedReplay(self.agent.loss, capacity=share.buffer_size, storage=make_storage(share))
         else:
-            self._store = TensorDictReplayBuffer(storage=make_storage(cfg))
+            self._store = TensorDictReplayBuffer(storage=make_storage(share))
 
     @property
     def buffer(self) -> TensorDictReplayBuffer:
@@ -61,9 +69,12 @@ class ClosedFormLearner(SavedAgent):
         return {"encode": self.agent.encoder}
 
     def warm_up(self, batch: TensorDictBase) -> TensorDictBase:
-        """Fits the encoder on the random frames' observations, then stores them as features."""
+        """Fits the encoder on the random frames' observations (rank 0's, when data-parallel), then
+        stores them as features."""
         obs = batch[self.agent.obs_key]
-        self.agent.encoder.fit_(obs.reshape(-1, *obs.shape[batch.ndim:]))
+        if rank0():
+            self.agent.encoder.fit_(obs.reshape(-1, *obs.shape[batch.ndim:]))
+        broadcast_module_(self.agent.encoder, "fitted-encoder broadcast")
         return self.store(batch)
 
     def store(self, batch: TensorDictBase) -> TensorDictBase:
@@ -85,6 +96,8 @@ class ClosedFormLearner(SavedAgent):
             else:
                 n, store = self.cfg.solve_sample_size, self._store
                 metrics = self.agent.loss.solve_(store[:] if n is None or n >= len(store) else store.sample(n))
+        except CollectiveFailed:
+            raise
         except (ValueError, RuntimeError) as err:  # non-finite targets, a failed factorisation
             raise Diverged(f"the solve failed ({one_line(err)})") from err
         values = {k: float(v) for k, v in metrics.items()}

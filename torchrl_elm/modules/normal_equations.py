@@ -8,6 +8,8 @@ import torch
 import torch.distributed as dist
 from torch import Tensor, nn
 
+from torchrl_elm.distributed import collective
+
 CHUNK_ROWS = 8192
 """Rows per product: bounds the temporary copies whatever the number of rows."""
 
@@ -401,8 +403,9 @@ class NormalEquations(nn.Module):
         if names is None:
             raise ValueError(f"part must be 'all', 'gram' or 'targets', got {part!r}")
         if dist.is_available() and dist.is_initialized():
-            for name in names:
-                dist.all_reduce(getattr(self, name), op=dist.ReduceOp.SUM, group=group)
+            with collective(f"all-reduce of the normal equations' {part} statistics"):
+                for name in names:
+                    dist.all_reduce(getattr(self, name), op=dist.ReduceOp.SUM, group=group)
             if part != "targets":
                 self._gram_changed()
         return self
