@@ -22,7 +22,7 @@ import torch
 import torch.multiprocessing as mp
 
 from torchrl_elm.agent_io import load_agent
-from torchrl_elm.config import load_config
+from torchrl_elm.config import load_config, save_config
 
 WORLD = 2
 SMALL = {"env": "CartPole-v1", "model": "elm", "model_kwargs": {"num_features": 64}, "frames": 4000,
@@ -99,29 +99,49 @@ def test_two_ranks_learn_as_well_as_one_rank_with_their_frames(two_ranks, tmp_pa
     assert min(two_return, one_return) >= 0.5 * max(two_return, one_return)
 
 
+def _python_m(rank: int, port: int, *args: str) -> subprocess.Popen:
+    """``python -m torchrl_elm ARGS`` as rank ``rank`` of a torchrun launch of 2."""
+    return subprocess.Popen([sys.executable, "-m", "torchrl_elm", *args], cwd=ROOT,
+                            env={**os.environ, **_rank_env(rank, WORLD, port)},
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
 def _cli(rank: int, port: int, out: Path, *extra: str) -> subprocess.Popen:
     sets = [f"--set={k}={v}" for k, v in {"threads": 1, "progress": "false", "logger": "none",
                                            "model_kwargs.num_features": 64, "init_random_frames": 200,
                                            "encoder_fit_frames": 200, "frames_per_batch": 200,
                                            "dist_timeout_s": 5}.items()]
-    return subprocess.Popen(
-        [sys.executable, "-m", "torchrl_elm", "train", "--no-recipe", "--env", "CartPole-v1", "--model", "elm",
-         "--out", str(out), *sets, *extra],
-        cwd=ROOT, env={**os.environ, **_rank_env(rank, WORLD, port)},
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return _python_m(rank, port, "train", "--no-recipe", "--env", "CartPole-v1", "--model", "elm",
+                     "--out", str(out), *sets, *extra)
+
+
+def _both_refused(procs: list[subprocess.Popen], message: str) -> None:
+    for proc in procs:
+        _, err = proc.communicate(timeout=60)
+        assert proc.returncode == 2, err
+        assert err.strip().splitlines()[-1] == f"torchrl-elm: error: {message}"
 
 
 def test_configs_that_differ_across_ranks_end_both_with_a_clear_error(tmp_path):
     port, out = _free_port(), tmp_path / "run"
-    procs = [_cli(0, port, out, "--frames", "1000"),
-             _cli(1, port, out, "--frames", "2000", "--set", "model_kwargs.num_features=32")]
-    for proc in procs:
-        _, err = proc.communicate(timeout=60)
-        assert proc.returncode == 2, err
-        assert err.strip().splitlines()[-1] == (
-            "torchrl-elm: error: the ranks' configs differ in frames, model_kwargs: every rank of a data-parallel "
-            "run needs rank 0's config (seed aside)")
+    _both_refused([_cli(0, port, out, "--frames", "1000"),
+                   _cli(1, port, out, "--frames", "2000", "--set", "model_kwargs.num_features=32")],
+                  "the ranks' configs differ in frames, model_kwargs: every rank of a data-parallel run needs "
+                  "rank 0's config (seed aside)")
     assert not out.exists()
+
+
+def test_online_mode_and_resume_are_refused_under_torchrun(tmp_path):
+    port, out = _free_port(), tmp_path / "run"
+    _both_refused([_cli(r, port, out, "--set", "loss_mode=online") for r in range(WORLD)],
+                  "loss_mode='online' is not data-parallel: use loss_mode=fitted_q under torchrun")
+    (tmp_path / ".run.partial").mkdir()  # a killed run's staging folder
+    save_config(load_config(env="CartPole-v1", model="elm", threads=1, logger="none", dist_timeout_s=5.0),
+                tmp_path / ".run.partial" / "config.yaml")
+    port = _free_port()
+    _both_refused([_python_m(r, port, "train", "--resume", str(out)) for r in range(WORLD)],
+                  "train --resume of a data-parallel run (world_size=2) is not supported: a rank's replay lives "
+                  "only in its process, so start the run again")
 
 
 @pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGSTOP], ids=["killed", "stalled"])
