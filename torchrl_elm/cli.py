@@ -35,7 +35,13 @@ from torchrl_elm import __version__
 from torchrl_elm.bench.plan import DEFAULT_CONFIGS
 from torchrl_elm.config import ConfigError, LoggerName, PresetName, TrainConfig, load_config
 from torchrl_elm.config_docs import fields_help
-from torchrl_elm.errors import CollectiveFailed, NumericalFailure, TrainingFailed, TrainingInterrupted, resume_hint
+from torchrl_elm.errors import (
+    CollectiveFailed,
+    NumericalFailure,
+    TrainingFailed,
+    TrainingInterrupted,
+    resume_hint,
+)
 from torchrl_elm.models import MODELS
 from torchrl_elm.recipes import RECIPES, config_file, default_recipe, recipe_path, recipes
 
