@@ -52,7 +52,6 @@ def test_a_pair_without_a_recipe_trains_the_defaults_silently(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv,message", [
     (["--config", "maze_hlem"], "unknown recipe 'maze_hlem'; known recipes: cartpole_dqn, cartpole_elm"),
-    (["--config", "maze_helm", "--no-recipe"], "--no-recipe is for runs without --config"),
     (["--config", "missing/run.yaml"], "config file not found: 'missing/run.yaml'"),
 ])
 def test_bad_recipe_input_is_one_line_exit_2(argv, message, tmp_path, capsys):

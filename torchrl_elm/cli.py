@@ -82,7 +82,7 @@ def _parser() -> argparse.ArgumentParser:
     train.add_argument("--config", help="YAML file of TrainConfig fields, or a shipped recipe's name (torchrl-elm "
                                         "recipes); without it, the recipe of --env and --model when one exists")
     train.add_argument("--no-recipe", action="store_true",
-                       help="without --config, train the bare TrainConfig defaults, not the recipe of --env/--model")
+                       help="train the bare TrainConfig defaults, not the recipe of --env/--model (with --config: no effect)")
     train.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override any config field, e.g. --set ridge=0.01 --set model_kwargs.num_features=512")
     train.add_argument("--resume", metavar="DIR",
@@ -138,8 +138,6 @@ def _train(args: argparse.Namespace) -> int:
             raise ConfigError(f"--resume continues the run with its own config: drop {', '.join(given)}")
         agent = Agent.resume(args.resume)
     else:
-        if args.no_recipe and args.config is not None:
-            raise ConfigError("--no-recipe is for runs without --config: drop one of them")
         recipe = None if args.config is not None or args.no_recipe else default_recipe(
             args.env or TrainConfig.env, args.model or TrainConfig.model)
         agent = Agent(_config(args, recipe))

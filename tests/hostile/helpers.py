@@ -25,8 +25,9 @@ BUDGET = ["--set", "progress=false", "--set", "frames=120", "--set", "frames_per
 TINY = [*BUDGET, "--set", "model_kwargs.num_features=16"]
 """:data:`BUDGET` for the ``elm`` model, with 16 features."""
 
-CARTPOLE = ["--env", "CartPole-v1", "--model", "elm"]
-MAZE = ["--env", "torchrl_elm/Maze-v0", "--model", "elm", "--set", "env_kwargs.size=5", "--set", "image_size=16"]
+CARTPOLE = ["--env", "CartPole-v1", "--model", "elm", "--no-recipe"]  # the bare defaults, not the recipe
+MAZE = ["--env", "torchrl_elm/Maze-v0", "--model", "elm", "--set", "env_kwargs.size=5", "--set", "image_size=16",
+        "--no-recipe"]
 TIMINGS = ("train_seconds", "solve_seconds", "seconds", "out")
 
 
