@@ -1,0 +1,24 @@
+# Tier "default": the env's own settings, sorting 4 classes by SHAPE (colour, rotation, size and
+# lighting are nuisances). LRF-ELM on grayscale frames (colour only hides the shape) with 32 maps:
+# probe_q_star.py put the optimal-action rate of held-out states at 52% (16 maps, RGB), 81%
+# (16 maps, gray) and 86% (32 maps, gray) with 20,000 states; the threshold needs ~90%.
+env: torchrl_elm/ObjectSorting-v0
+env_kwargs: {}  # the env's defaults: sort_by shape, 4 classes
+image_size: 32
+grayscale: true
+model: lrf
+model_kwargs: {num_maps: 32, filter_size: 5, pool_size: 3, pool_stride: 3}
+ridge: 0.001
+frames_per_batch: 2000  # 3,200 features: a solve costs seconds, so fewer, larger batches
+num_envs: 20
+bellman_iterations: 1
+init_random_frames: 500
+encoder_fit_frames: 500
+eval_interval: 2000
+eval_first: 250  # geometric start, the same for every model of the task (BENCHMARKS.md)
+eval_episodes: 20
+stop_on_solve: true
+stop_streak: 3
+gamma: 0.0
+frames: 60000
+eps_frames: 3000
