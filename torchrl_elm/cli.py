@@ -70,6 +70,8 @@ def _parser() -> argparse.ArgumentParser:
     train.add_argument("--frames", type=int, help="total environment frames")
     train.add_argument("--seed", type=int, help="seed of env, encoder and exploration")
     train.add_argument("--num-envs", type=int, help="envs stepped together (batched policy and encoder)")
+    train.add_argument("--collectors", type=int, help="collector processes stepping their own num_envs envs in "
+                                                       "parallel (a batch is split across them)")
     train.add_argument("--threshold", type=float, help="eval return counted as solved (default: env spec)")
     train.add_argument("--stop-on-solve", action="store_true", default=None, help="stop once solved")
     train.add_argument("--out", help="output folder")
@@ -121,8 +123,8 @@ def _add_bench(sub) -> None:
                                                        "OUT/results.json (runs nothing)")
 
 
-_RESUME_ALONE = ("env", "from_pixels", "obs_key", "preset", "model", "frames", "seed", "num_envs", "threshold",
-                 "stop_on_solve", "out", "logger", "wandb_project", "wandb_entity", "wandb_group", "tags",
+_RESUME_ALONE = ("env", "from_pixels", "obs_key", "preset", "model", "frames", "seed", "num_envs", "collectors",
+                 "threshold", "stop_on_solve", "out", "logger", "wandb_project", "wandb_entity", "wandb_group", "tags",
                  "device", "config")
 
 
@@ -169,6 +171,7 @@ def _config(args: argparse.Namespace, recipe: str | None = None) -> TrainConfig:
         frames=args.frames,
         seed=args.seed,
         num_envs=args.num_envs,
+        collectors=args.collectors,
         threshold=args.threshold,
         stop_on_solve=args.stop_on_solve,
         out=args.out,

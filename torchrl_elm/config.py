@@ -118,6 +118,12 @@ class TrainConfig:
     """Envs stepped together (one Gymnasium vector env): the policy and the encoder run once per
     batch of ``num_envs`` observations, and evaluations play all their episodes at once. ε still
     decays per frame, so frame counts stay comparable across ``num_envs``."""
+    collectors: int = 1
+    """Collector processes stepping envs in parallel (TorchRL's ``MultiSyncCollector``), each with
+    its own ``num_envs`` envs; a batch is still ``frames_per_batch`` frames in all, split evenly
+    across them (so a multiple of ``num_envs × collectors``), and the workers get β (or the
+    network) and ε after every update. A run with ``collectors > 1`` writes no periodic
+    checkpoints and cannot be resumed (its envs live in the workers)."""
     init_random_frames: int = 4000
     """Frames of the uniform random policy before the first solve (the standardisation's and the
     encoder fit's data; the recipes of recognition tasks need only 500)."""
@@ -257,8 +263,8 @@ def validate(cfg: TrainConfig) -> None:
         close = difflib.get_close_matches(cfg.model, list(MODELS), n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise ConfigError(f"model must be one of {list(MODELS)}, got {cfg.model!r}{hint}")
-    positive = ("image_size", "frame_stack", "frames", "frames_per_batch", "num_envs", "buffer_size",
-                "eps_frames", "eval_interval", "eval_episodes", "bellman_iterations", "stop_streak",
+    positive = ("image_size", "frame_stack", "frames", "frames_per_batch", "num_envs", "collectors",
+                "buffer_size", "eps_frames", "eval_interval", "eval_episodes", "bellman_iterations", "stop_streak",
                 "batch_size", "updates_per_batch", "target_update_interval")
     for name in positive:
         if getattr(cfg, name) < 1:
@@ -283,11 +289,11 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"threads must be >= 1, got {cfg.threads!r}")
     if cfg.device == "cuda" and not torch.cuda.is_available():
         raise ConfigError("device 'cuda' requested but torch.cuda.is_available() is False")
-    if cfg.frames_per_batch % cfg.num_envs:
-        raise ConfigError(
-            f"frames_per_batch={cfg.frames_per_batch} must be a multiple of num_envs={cfg.num_envs} "
-            "(every env steps the same number of times per batch)"
-        )
+    share = cfg.num_envs * cfg.collectors
+    if cfg.frames_per_batch % share:
+        what = f"num_envs={cfg.num_envs}" if cfg.collectors == 1 else f"num_envs × collectors = {share}"
+        raise ConfigError(f"frames_per_batch={cfg.frames_per_batch} must be a multiple of {what} "
+                          "(every env steps the same number of times per batch)")
     if cfg.bellman_tol is not None and not 0 < cfg.bellman_tol < 1:
         raise ConfigError(f"bellman_tol must be in (0, 1), got {cfg.bellman_tol!r}")
     if cfg.eval_first is not None and cfg.eval_first < 1:

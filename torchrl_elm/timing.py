@@ -55,6 +55,8 @@ class PhaseTimes:
 
     def __init__(self, seconds: dict[str, float] | None = None) -> None:
         self._seconds: dict[str, float] = defaultdict(float, seconds or {})
+        self._timed: list[tuple[nn.Module, str]] = []
+        self._hooks: list = []
 
     @contextmanager
     def phase(self, name: str) -> Iterator[None]:
@@ -66,13 +68,30 @@ class PhaseTimes:
 
     def time_forward(self, module: nn.Module, name: str) -> None:
         """Adds the time of every forward pass of ``module`` to phase ``name`` (it overlaps others)."""
+        self._timed.append((module, name))
+        self._hook(module, name)
+
+    def _hook(self, module: nn.Module, name: str) -> None:
         starts: list[float] = []
-        module.register_forward_pre_hook(lambda *_: starts.append(time.perf_counter()))
 
         def stop(*_) -> None:
             self._seconds[name] += time.perf_counter() - starts.pop()
 
-        module.register_forward_hook(stop)
+        self._hooks += [module.register_forward_pre_hook(lambda *_: starts.append(time.perf_counter())),
+                        module.register_forward_hook(stop)]
+
+    @contextmanager
+    def untimed(self) -> Iterator[None]:
+        """The timed modules without their timing hooks for the block: a module is then picklable
+        (a collector worker process gets a copy of the policy)."""
+        for handle in self._hooks:
+            handle.remove()
+        self._hooks = []
+        try:
+            yield
+        finally:
+            for module, name in self._timed:
+                self._hook(module, name)
 
     def as_dict(self) -> dict[str, float]:
         return dict(self._seconds)

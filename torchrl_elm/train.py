@@ -26,7 +26,7 @@ from torchrl_elm.models import MODELS
 from torchrl_elm.pipeline import make_env, make_eval_env
 from torchrl_elm.run_folder import RunFolder
 from torchrl_elm.stop_signals import stop_requests
-from torchrl_elm.training_loop import TrainingLoop
+from torchrl_elm.training_loop import TrainingLoop, env_seeds
 
 
 def _check_budget(cfg: TrainConfig, warmup: int) -> None:
@@ -39,6 +39,14 @@ def _check_budget(cfg: TrainConfig, warmup: int) -> None:
     if cfg.buffer_size < batch:
         raise ConfigError(f"buffer_size={cfg.buffer_size} cannot hold one batch of {batch} transitions "
                           "(the warm-up frames or frames_per_batch)")
+
+
+def _check_collectors(cfg: TrainConfig, *, resume: bool) -> None:
+    """A run with several collectors cannot be resumed: its envs mid-episode lived in the workers."""
+    if resume and cfg.collectors > 1:
+        raise ConfigError(f"train --resume of a run with collectors={cfg.collectors} is not supported: its "
+                          "envs mid-episode lived in the collector workers and no checkpoint holds them, so "
+                          "start the run again")
 
 
 def _check_data_parallel(cfg: TrainConfig, *, resume: bool) -> None:
@@ -58,9 +66,10 @@ def _check_data_parallel(cfg: TrainConfig, *, resume: bool) -> None:
         problem = f"model {cfg.model!r} (DQN's gradient steps) is not data-parallel: train it in one process"
     elif cfg.loss_mode != "fitted_q":
         problem = f"loss_mode={cfg.loss_mode!r} is not data-parallel: use loss_mode=fitted_q under torchrun"
-    elif cfg.frames_per_batch % (cfg.num_envs * world):
-        problem = (f"frames_per_batch={cfg.frames_per_batch} must be a multiple of num_envs × world_size = "
-                   f"{cfg.num_envs * world}: the ranks collect equal shares of each batch")
+    elif cfg.frames_per_batch % (cfg.num_envs * cfg.collectors * world):
+        problem = (f"frames_per_batch={cfg.frames_per_batch} must be a multiple of num_envs × collectors × "
+                   f"world_size = {cfg.num_envs * cfg.collectors * world}: the ranks (and their collectors) "
+                   "collect equal shares of each batch")
     elif rank0():
         try:
             RunFolder(cfg.output_dir()).check()
@@ -132,6 +141,7 @@ class TrainingSession:
         try:
             _check_data_parallel(cfg, resume=resume)  # first: a rank that failed alone would leave the others waiting
             _check_budget(cfg, warmup_frames(cfg))
+            _check_collectors(cfg, resume=resume)
             if rank0():  # the other ranks write nothing
                 self.folder.check(resume=resume)
                 check_logger(cfg)
@@ -140,7 +150,7 @@ class TrainingSession:
             raise
         if cfg.threads is not None:
             torch.set_num_threads(cfg.threads)
-        seed = cfg.seed + rank() * cfg.num_envs  # each rank its own envs and exploration; the encoder is rank 0's
+        seed = env_seeds(cfg, rank())[0]  # each rank its own envs and exploration; the encoder is rank 0's
         torch.manual_seed(seed)
         self.resume, self.started = resume, False
         self.env = make_env(cfg, seed=seed, num_envs=cfg.num_envs)

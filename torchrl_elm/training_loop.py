@@ -14,6 +14,17 @@ all ranks together, each rank collecting and holding its ``1 / world_size`` shar
 trains the same budget at any world size. Rank 0 alone evaluates (its score, broadcast, drives
 every rank's schedule, so all stop together), logs and writes the run folder; a data-parallel
 run writes no periodic checkpoints, as it cannot be resumed.
+
+Several collectors (``collectors`` = K > 1): TorchRL's ``MultiSyncCollector`` runs K worker
+processes, each stepping its own ``num_envs`` envs (:func:`worker_env`, seeded apart by
+:func:`env_seeds`) with its copy of the exploring policy, and each batch is their K equal shares
+stacked, ``frames_per_batch / world_size`` frames in all, so the frame counter, ε's schedule and
+the evaluations run as with one collector. The policy's parameters and buffers (β or the DQN's
+network, and ε, an ``EGreedyModule`` buffer) are in shared memory; after every update
+``update_policy_weights_()`` copies them there, and the workers, idle between batches, step with
+them from the next batch on. The workers' envs mid-episode live in their processes, so such a run
+writes no periodic checkpoints and cannot be resumed either; the warm-up's random frames come from
+the main process's own envs.
 """
 
 from __future__ import annotations
@@ -22,14 +33,15 @@ import dataclasses
 import logging
 import signal
 import time
+from functools import partial
 from typing import Any
 
 import torch
-from torchrl.collectors import Collector
+from torchrl.collectors import BaseCollector, Collector, MultiSyncCollector
 
 from torchrl_elm.checkpoint import rng_state, set_rng_state
 from torchrl_elm.config import TrainConfig
-from torchrl_elm.distributed import any_rank, broadcast_object, rank0, world_size
+from torchrl_elm.distributed import any_rank, broadcast_object, rank, rank0, world_size
 from torchrl_elm.divergence import Diverged
 from torchrl_elm.episodes import finished_episodes
 from torchrl_elm.errors import CollectiveFailed, TrainingFailed, TrainingInterrupted, one_line
@@ -37,7 +49,7 @@ from torchrl_elm.eval_schedule import EvalSchedule
 from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate, final_eval_seeds
 from torchrl_elm.learners import Learner, warmup_frames
 from torchrl_elm.loggers import log_final_metrics, log_metrics, log_video, takes_video
-from torchrl_elm.pipeline import DQNAgent, ELMAgent, env_reward_threshold, make_eval_env
+from torchrl_elm.pipeline import DQNAgent, ELMAgent, env_reward_threshold, make_env, make_eval_env
 from torchrl_elm.recording import record_episode
 from torchrl_elm.resume_state import (
     collector_state,
@@ -55,6 +67,35 @@ log = logging.getLogger(__name__)
 def resolved_threshold(cfg: TrainConfig) -> float | None:
     """``cfg.threshold`` or the env spec's ``reward_threshold``."""
     return cfg.threshold if cfg.threshold is not None else env_reward_threshold(cfg.env)
+
+
+def env_seeds(cfg: TrainConfig, rank: int) -> tuple[int, list[int]]:
+    """The first env seed of a rank's own envs and of each collector worker's (none with one collector).
+
+    Each set of ``num_envs`` envs takes ``num_envs`` consecutive seeds (see
+    :func:`~torchrl_elm.pipeline.make_env`), so no two envs of a run share one; with one collector
+    the seeds are those of a run without collectors.
+
+    Examples:
+        >>> from torchrl_elm.config import load_config
+        >>> env_seeds(load_config(num_envs=2, frames_per_batch=600, collectors=3), rank=1)
+        (8, [10, 12, 14])
+        >>> env_seeds(load_config(num_envs=2), rank=1)
+        (2, [])
+    """
+    k = cfg.collectors
+    first = cfg.seed + rank * cfg.num_envs * (1 if k == 1 else k + 1)
+    return first, [first + (i + 1) * cfg.num_envs for i in range(k)] if k > 1 else []
+
+
+def worker_env(cfg: TrainConfig, seed: int):
+    """A collector worker's ``num_envs`` envs, made in the worker process, which it also sets up:
+    its torch RNG (the ε-greedy draws) is seeded with ``seed``, and it ignores SIGINT, so that a
+    Ctrl-C, which reaches the whole process group, stops the run at a batch boundary in the main
+    process (:mod:`~torchrl_elm.stop_signals`), which then shuts the workers down."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    torch.manual_seed(seed)
+    return make_env(cfg, seed=seed, num_envs=cfg.num_envs)
 
 
 def _evaluate(agent: ELMAgent | DQNAgent, env, seeds: list[int]) -> EvalResult:
@@ -75,7 +116,8 @@ class TrainingLoop:
         self.stop: StopRequest | None = None
         self.agent = learner.agent
         self.world = world_size()
-        self.resumable = self.world == 1  # a rank's replay is in its process alone
+        # a rank's replay is in its process alone, a collector worker's envs in the worker's
+        self.resumable = self.world == 1 and cfg.collectors == 1
         self.periodic_seeds = eval_seeds(cfg.seed, cfg.eval_episodes)
         self.schedule = EvalSchedule(interval=cfg.eval_interval, total_frames=cfg.frames,
                                      threshold=resolved_threshold(cfg), stop_on_solve=cfg.stop_on_solve,
@@ -84,7 +126,7 @@ class TrainingLoop:
         self.frames = self.batches = 0
         self.episode_returns: list[float] = []
         self.metrics: dict[str, float] = {}
-        self.collector: Collector | None = None
+        self.collector: BaseCollector | None = None
         self.batch_iterator = None  # the collector's, kept from one pass of the loop to the next
         self.checkpoint_frames: int | None = None
 
@@ -170,14 +212,22 @@ class TrainingLoop:
             self.frames = batch.numel() * self.world
             tic = time.perf_counter()
             self._update()
-        self._log_update(flat, time.perf_counter() - tic, frames_before=0)
+        self._log_update(flat, time.perf_counter() - tic, frames_before=0, envs=cfg.num_envs)
         self.collector = self._collector()
 
-    def _collector(self) -> Collector:
+    def _collector(self) -> BaseCollector:
         """An endless collector: the loop stops at the budget, so the collector never closes the env
-        and a later budget (:meth:`set_budget`) goes on from the same step."""
-        collector = Collector(self.env, self.agent.policy, frames_per_batch=self.cfg.frames_per_batch // self.world,
-                              total_frames=-1, auto_register_policy_transforms=True)
+        and a later budget (:meth:`set_budget`) goes on from the same step. With ``collectors > 1``,
+        a ``MultiSyncCollector`` of that many workers (their batches stacked, worker-major)."""
+        cfg, frames = self.cfg, self.cfg.frames_per_batch // self.world
+        if cfg.collectors == 1:
+            collector = Collector(self.env, self.agent.policy, frames_per_batch=frames, total_frames=-1,
+                                  auto_register_policy_transforms=True)
+        else:
+            makers = [partial(worker_env, cfg, seed) for seed in env_seeds(cfg, rank())[1]]
+            with self.times.untimed():  # the workers' encode time is theirs: seconds.encode is the main process's
+                collector = MultiSyncCollector(makers, self.agent.policy, frames_per_batch=frames, total_frames=-1,
+                                               cat_results="stack", auto_register_policy_transforms=True)
         self.batch_iterator = iter(collector)
         return collector
 
@@ -203,7 +253,8 @@ class TrainingLoop:
                 with self.times.phase(self.learner.update_phase):
                     self._update()
                 train_metrics = self._log_update(flat, time.perf_counter() - tic,
-                                                 frames_before=self.frames - collected)
+                                                 frames_before=self.frames - collected,
+                                                 envs=cfg.num_envs * cfg.collectors)
                 progress.update(collected)
                 last = self.episode_returns[-10:]
                 progress.set_postfix(ret=sum(last) / len(last) if last else float("nan"),
@@ -215,10 +266,10 @@ class TrainingLoop:
         finally:
             progress.close()
 
-    def _log_update(self, flat, update_seconds: float, *, frames_before: int) -> dict[str, float]:
-        """Logs each episode that finished in ``flat`` at its own frame, then the update's metrics,
-        ε and the clock at ``self.frames``."""
-        for episode in finished_episodes(flat, frames_before=frames_before, num_envs=self.cfg.num_envs):
+    def _log_update(self, flat, update_seconds: float, *, frames_before: int, envs: int) -> dict[str, float]:
+        """Logs each episode that finished in ``flat`` (``envs`` envs' steps) at its own frame, then
+        the update's metrics, ε and the clock at ``self.frames``."""
+        for episode in finished_episodes(flat, frames_before=frames_before, num_envs=envs):
             self.episode_returns.append(episode.ret)
             log_metrics(self.run.logger, {"train/episode_return": episode.ret,
                                           "train/episode_length": episode.length}, episode.frame)
@@ -274,7 +325,7 @@ class TrainingLoop:
             "frames": self.frames,  # of all ranks together
             "frames_per_rank": self.frames // self.world,
             "world_size": self.world,
-            "collectors": 1,  # per rank
+            "collectors": cfg.collectors,  # per rank
             "num_envs": cfg.num_envs,
             "train_seconds": self.clock.seconds,
             "eval_episodes": cfg.eval_episodes,
@@ -302,6 +353,8 @@ class TrainingLoop:
 
     def _update(self) -> None:
         self.metrics = self._guarded(self.learner.update)
+        if isinstance(self.collector, MultiSyncCollector):  # the new β (or network) and ε, to the workers
+            self.collector.update_policy_weights_()
 
     # ------------------------------------------------------------------ checkpoints
     def _checkpoint(self) -> None:
