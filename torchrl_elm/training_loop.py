@@ -33,6 +33,8 @@ import dataclasses
 import logging
 import signal
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import partial
 from typing import Any
 
@@ -89,13 +91,26 @@ def env_seeds(cfg: TrainConfig, rank: int) -> tuple[int, list[int]]:
 
 
 def worker_env(cfg: TrainConfig, seed: int):
-    """A collector worker's ``num_envs`` envs, made in the worker process, which it also sets up:
-    its torch RNG (the ε-greedy draws) is seeded with ``seed``, and it ignores SIGINT, so that a
-    Ctrl-C, which reaches the whole process group, stops the run at a batch boundary in the main
-    process (:mod:`~torchrl_elm.stop_signals`), which then shuts the workers down."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """A collector worker's ``num_envs`` envs, made in the worker process, whose torch RNG (its
+    ε-greedy draws) it seeds with ``seed`` too."""
     torch.manual_seed(seed)
     return make_env(cfg, seed=seed, num_envs=cfg.num_envs)
+
+
+@contextmanager
+def _sigint_blocked() -> Iterator[None]:
+    """SIGINT blocked in this thread for the block, and so in the processes it starts, for good.
+
+    A Ctrl-C reaches the whole process group: the collector workers never see it (from their
+    first instruction on, before their imports), and the main process, which still receives it
+    (in another thread, or once unblocked), stops at a batch boundary
+    (:mod:`~torchrl_elm.stop_signals`) and shuts them down.
+    """
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _evaluate(agent: ELMAgent | DQNAgent, env, seeds: list[int]) -> EvalResult:
@@ -225,7 +240,7 @@ class TrainingLoop:
                                   auto_register_policy_transforms=True)
         else:
             makers = [partial(worker_env, cfg, seed) for seed in env_seeds(cfg, rank())[1]]
-            with self.times.untimed():  # the workers' encode time is theirs: seconds.encode is the main process's
+            with self.times.untimed(), _sigint_blocked():  # seconds.encode: the main process's encoding alone
                 collector = MultiSyncCollector(makers, self.agent.policy, frames_per_batch=frames, total_frames=-1,
                                                cat_results="stack", auto_register_policy_transforms=True)
         self.batch_iterator = iter(collector)
