@@ -52,14 +52,16 @@ MEMORY_LIMIT = 8e9  # bytes of features (s and s′, float32) a solve configurat
 
 
 # ---------------------------------------------------------------------------------- loop part
-def _train_command(recipe: str, frames: int, num_envs: int | None, out: str, code: Path = ROOT) -> list[str]:
-    """The recipe as ``code`` has it (a baseline runs its own config), with the bench's budget."""
+def _train_command(recipe: str, frames: int, num_envs: int | None, out: str, code: Path = ROOT,
+                   launcher: tuple[str, ...] = ()) -> list[str]:
+    """The recipe as ``code`` has it (a baseline runs its own config), with the bench's budget;
+    ``launcher`` goes between the interpreter and ``-m torchrl_elm`` (e.g. ``-m torch.distributed.run …``)."""
     import yaml
 
     shipped = code / "torchrl_elm" / "recipes"  # an older checkout kept them in recipes/configs
     path = (shipped if shipped.is_dir() else code / "recipes" / "configs") / f"{recipe}.yaml"
     config = yaml.safe_load(path.read_text())
-    cmd = [sys.executable, "-m", "torchrl_elm", "train", "--config", str(path),
+    cmd = [sys.executable, *launcher, "-m", "torchrl_elm", "train", "--config", str(path),
            "--out", out, "--set", f"frames={frames}", "--set", "stop_on_solve=false",
            "--set", f"eval_interval={10 * frames}", "--set", "progress=false", "--set", "logger=none",
            "--set", "threads=1"]
@@ -70,12 +72,14 @@ def _train_command(recipe: str, frames: int, num_envs: int | None, out: str, cod
     return cmd
 
 
-def run_loop(recipe: str, frames: int, num_envs: int | None, code: Path) -> dict[str, Any]:
-    """One training run of ``recipe`` by the checkout ``code``; its summary plus frames/s."""
+def run_loop(recipe: str, frames: int, num_envs: int | None, code: Path, *, launcher: tuple[str, ...] = (),
+             sets: tuple[str, ...] = ()) -> dict[str, Any]:
+    """One training run of ``recipe`` by the checkout ``code`` (with ``--set`` ``sets`` and
+    ``launcher``, see :func:`_train_command`); its summary plus frames/s."""
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "PYTHONPATH": str(code), "OMP_NUM_THREADS": "1"}
-        proc = subprocess.run(_train_command(recipe, frames, num_envs, tmp, code), cwd=code, env=env,
-                              capture_output=True, text=True)
+        cmd = _train_command(recipe, frames, num_envs, tmp, code, launcher) + [a for v in sets for a in ("--set", v)]
+        proc = subprocess.run(cmd, cwd=code, env=env, capture_output=True, text=True)
         if proc.returncode:
             raise RuntimeError(f"{recipe} (num_envs={num_envs}, {code}) failed:\n{proc.stderr[-2000:]}")
         summary = json.loads((Path(tmp) / "summary.json").read_text())
@@ -99,10 +103,10 @@ def _warmup_frames(recipe: str, num_envs: int) -> int:
 
 
 # --------------------------------------------------------------------------------- solve part
-def solve_case(n: int, features: int, rounds: int) -> dict[str, Any]:
-    """Runs in a subprocess: one tracked update and (if cheap enough) one rebuild at (N, L)."""
-    import resource
-
+def synthetic_replay(n: int, features: int, rounds: int, storage=None):
+    """A :class:`~torchrl_elm.gram_replay.GramTrackedReplay` (on ``storage``, default in memory)
+    filled with ``n`` synthetic transitions of ``features`` features and solved once: ``(loss,
+    replay, batch, fill_seconds)``, ``batch(rows)`` drawing more transitions."""
     import torch
     from tensordict import TensorDict
     from torchrl.data import OneHot
@@ -128,12 +132,20 @@ def solve_case(n: int, features: int, rounds: int) -> dict[str, Any]:
                      "reward": torch.randn(rows, 1, generator=g), "done": done, "terminated": done},
         }, batch_size=[rows])
 
-    replay = GramTrackedReplay(loss, capacity=n)
+    replay = GramTrackedReplay(loss, capacity=n, storage=storage)
     tic = time.perf_counter()
     for start in range(0, n, 20_000):
         replay.extend(batch(min(20_000, n - start)))
     fill = time.perf_counter() - tic
     loss.solve_(replay.contents(), gram_kept=True)  # the previous solve the update warm-starts from
+    return loss, replay, batch, fill
+
+
+def solve_case(n: int, features: int, rounds: int) -> dict[str, Any]:
+    """Runs in a subprocess: one tracked update and (if cheap enough) one rebuild at (N, L)."""
+    import resource
+
+    loss, replay, batch, fill = synthetic_replay(n, features, rounds)
     new = batch(BATCH)
     tic = time.perf_counter()
     replay.extend(new)
