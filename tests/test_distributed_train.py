@@ -21,6 +21,7 @@ import pytest
 import torch
 import torch.multiprocessing as mp
 
+from tests.hostile.helpers import figures
 from torchrl_elm.agent_io import load_agent
 from torchrl_elm.config import load_config, save_config
 
@@ -99,11 +100,17 @@ def test_two_ranks_learn_as_well_as_one_rank_with_their_frames(two_ranks, tmp_pa
     assert min(two_return, one_return) >= 0.5 * max(two_return, one_return)
 
 
-def _python_m(rank: int, port: int, *args: str) -> subprocess.Popen:
-    """``python -m torchrl_elm ARGS`` as rank ``rank`` of a torchrun launch of 2."""
-    return subprocess.Popen([sys.executable, "-m", "torchrl_elm", *args], cwd=ROOT,
-                            env={**os.environ, **_rank_env(rank, WORLD, port)},
+def _python_m(rank: int, port: int, *args: str, world: int = WORLD) -> subprocess.Popen:
+    """``python -m torchrl_elm ARGS`` as rank ``rank`` of a torchrun launch of ``world`` (1: no torchrun)."""
+    env = _rank_env(rank, world, port) if world > 1 else {"OMP_NUM_THREADS": "1"}
+    return subprocess.Popen([sys.executable, "-m", "torchrl_elm", *args], cwd=ROOT, env={**os.environ, **env},
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _launch(world: int, *args: str) -> list[subprocess.Popen]:
+    """``python -m torchrl_elm ARGS`` as every rank of a torchrun launch of ``world``."""
+    port = _free_port()
+    return [_python_m(r, port, *args, world=world) for r in range(world)]
 
 
 def _cli(rank: int, port: int, out: Path, *extra: str) -> subprocess.Popen:
@@ -115,7 +122,7 @@ def _cli(rank: int, port: int, out: Path, *extra: str) -> subprocess.Popen:
                      "--out", str(out), *sets, *extra)
 
 
-def _both_refused(procs: list[subprocess.Popen], message: str) -> None:
+def _all_refused(procs: list[subprocess.Popen], message: str) -> None:
     for proc in procs:
         _, err = proc.communicate(timeout=60)
         assert proc.returncode == 2, err
@@ -124,24 +131,57 @@ def _both_refused(procs: list[subprocess.Popen], message: str) -> None:
 
 def test_configs_that_differ_across_ranks_end_both_with_a_clear_error(tmp_path):
     port, out = _free_port(), tmp_path / "run"
-    _both_refused([_cli(0, port, out, "--frames", "1000"),
+    _all_refused([_cli(0, port, out, "--frames", "1000"),
                    _cli(1, port, out, "--frames", "2000", "--set", "model_kwargs.num_features=32")],
                   "the ranks' configs differ in frames, model_kwargs: every rank of a data-parallel run needs "
                   "rank 0's config (seed aside)")
     assert not out.exists()
 
 
-def test_online_mode_and_resume_are_refused_under_torchrun(tmp_path):
+def test_online_mode_and_a_one_process_run_are_refused_under_torchrun(tmp_path):
     port, out = _free_port(), tmp_path / "run"
-    _both_refused([_cli(r, port, out, "--set", "loss_mode=online") for r in range(WORLD)],
+    _all_refused([_cli(r, port, out, "--set", "loss_mode=online") for r in range(WORLD)],
                   "loss_mode='online' is not data-parallel: use loss_mode=fitted_q under torchrun")
-    (tmp_path / ".run.partial").mkdir()  # a killed run's staging folder
+    (tmp_path / ".run.partial").mkdir()  # a killed one-process run's staging folder
     save_config(load_config(env="CartPole-v1", model="elm", threads=1, logger="none", dist_timeout_s=5.0),
                 tmp_path / ".run.partial" / "config.yaml")
-    port = _free_port()
-    _both_refused([_python_m(r, port, "train", "--resume", str(out)) for r in range(WORLD)],
-                  "train --resume of a data-parallel run (world_size=2) is not supported: a rank's replay lives "
-                  "only in its process, so start the run again")
+    _all_refused(_launch(WORLD, "train", "--resume", str(out)),
+                  f"the unfinished run in {str(out)!r} has world_size=1, not 2: resume it with one process")
+
+
+def test_a_killed_two_rank_run_resumes_to_the_uninterrupted_run(two_ranks, tmp_path):
+    """SIGKILL of both ranks after a checkpoint, then ``--resume`` with 2 ranks: the β and the
+    figures of :func:`two_ranks`' run of the same config (checkpoints change no number). The
+    statistics each rank restores are its own to the bit, and gloo sums the same two numbers in
+    the same order, so the equality is exact. Other world sizes are refused first.
+    """
+    runs, ranks = two_ranks
+    out, config = tmp_path / "run", tmp_path / "small.yaml"
+    save_config(load_config(**SMALL, checkpoint_every=2), config)  # checkpoints at 1500, 2500, 3500 frames
+    manifest = tmp_path / ".run.partial" / "ranks.json"
+    procs = _launch(WORLD, "train", "--config", str(config), "--out", str(out))
+    try:
+        deadline = time.monotonic() + 90
+        while not (manifest.is_file() and json.loads(manifest.read_text())["frames"]):
+            assert all(p.poll() is None for p in procs) and time.monotonic() < deadline, procs[0].stderr.read()
+            time.sleep(0.02)
+    finally:
+        for proc in procs:
+            proc.kill()
+            proc.communicate()
+    assert not out.exists() and json.loads(manifest.read_text())["world_size"] == WORLD
+    resume = ("train", "--resume", str(out))
+    alone, three = _launch(1, *resume), _launch(3, *resume)  # side by side: both are refused before any write
+    for procs, world in ((alone, 1), (three, 3)):
+        _all_refused(procs, f"the unfinished run in {str(out)!r} has world_size=2, not {world}: resume it with "
+                            "torchrun --nproc-per-node 2")
+    for proc in _launch(WORLD, *resume):
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 0, err
+    assert figures(out) == figures(runs / "cartpole")
+    assert torch.equal(load_agent(out)[1].head.beta, ranks[0]["beta"])
+    assert sorted(p.name for p in out.iterdir()) == ["checkpoint.pt", "config.yaml", "summary.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run", "small.yaml"]  # no staging, shards or lock left
 
 
 @pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGSTOP], ids=["killed", "stalled"])

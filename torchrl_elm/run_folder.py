@@ -7,7 +7,10 @@ only once it is complete, in one atomic folder swap:
   ``logs/`` (and ``wandb/``). Nothing writes into it; it is replaced whole.
 * ``P/.NAME.partial/``: the run in progress, with the same files and the periodic
   checkpoints; an interrupted or killed run stays here, and ``train --resume P/NAME``
-  continues it. A new run into ``P/NAME`` starts a fresh one.
+  continues it. A new run into ``P/NAME`` starts a fresh one. A data-parallel run's periodic
+  checkpoint is one shard per rank, ``checkpoint-FRAMES.rankR.pt``, each written by its rank
+  (so the folder must be on a filesystem all ranks share), and ``ranks.json``, its world size
+  and the frames of its last checkpoint of which every rank's shard exists.
 * ``P/.NAME.lock``: held (``flock``) while a run uses ``NAME``, so a second run gets a clear
   error; a lock left by a dead process does not block.
 * ``P/.NAME.commit``: exists only while a finished run replaces ``NAME``; the next run (or
@@ -43,6 +46,7 @@ from torchrl.record.loggers import Logger
 from torchrl_elm.atomic_files import TEMP_SUFFIX, exchange, fsync_dir, write_text_atomic
 from torchrl_elm.checkpoint import CHECKPOINT_NAME, load_checkpoint, save_checkpoint
 from torchrl_elm.config import TrainConfig, load_config, save_config
+from torchrl_elm.distributed import gather_objects, rank, world_size
 from torchrl_elm.errors import RunFolderError
 from torchrl_elm.folder_lock import FolderLock
 from torchrl_elm.loggers import close_logger, make_logger
@@ -51,6 +55,8 @@ log = logging.getLogger(__name__)
 
 CONFIG_NAME = "config.yaml"
 SUMMARY_NAME = "summary.json"
+MANIFEST_NAME = "ranks.json"
+"""A data-parallel run's world size and last complete checkpoint, in its staging folder (never in ``--out``)."""
 RUN_ENTRIES = frozenset({CONFIG_NAME, CHECKPOINT_NAME, SUMMARY_NAME, "logs"})
 """What a run writes and replaces; anything else in a run folder is carried over."""
 
@@ -116,6 +122,16 @@ class RunFolder:
     def path(self) -> Path:
         """The staging folder the run writes into."""
         return self.partial
+
+    def shard(self, rank: int, frames: int) -> Path:
+        """Rank ``rank``'s shard of a data-parallel run's checkpoint at ``frames``, in the staging folder."""
+        return self.partial / f"checkpoint-{frames}.rank{rank}.pt"
+
+    def manifest(self) -> dict[str, Any] | None:
+        """The unfinished data-parallel run's ``{"world_size", "frames"}`` (frames None before its first
+        complete checkpoint), or None for a run of one process."""
+        path = self.partial / MANIFEST_NAME
+        return json.loads(path.read_text()) if path.is_file() else None
 
     # ------------------------------------------------------------------ before anything is touched
     def check(self, *, resume: bool = False) -> None:
@@ -219,6 +235,8 @@ class RunFolder:
         if logs is not None and logs.is_dir():
             shutil.copytree(logs, staging / "logs", symlinks=True)
         save_config(cfg, staging / CONFIG_NAME)
+        if world_size() > 1:  # a resume of the folder needs as many ranks
+            self._write_manifest(staging, frames=None)
         os.rename(staging, self.partial)  # a .partial folder always holds its config
         fsync_dir(self.parent)
 
@@ -235,12 +253,35 @@ class RunFolder:
                                  f"not {asked[key]!r}: resume it with its own config")
         for stale in self.partial.glob(f".*{TEMP_SUFFIX}"):
             stale.unlink()
-        if (self.partial / CHECKPOINT_NAME).is_file():
+        frames = (self.manifest() or {}).get("frames")
+        if (self.partial / CHECKPOINT_NAME).is_file():  # a data-parallel run's only while it finishes
             self.resume_payload = load_checkpoint(self.partial)
+        elif frames is not None:
+            self.resume_payload = load_checkpoint(self.shard(0, frames))
 
     def checkpoint(self, payload: dict[str, Any]) -> Path:
-        """Writes ``checkpoint.pt`` of the unfinished run (atomically)."""
-        return save_checkpoint(self.path, payload)
+        """Writes ``checkpoint.pt`` of the unfinished run (atomically).
+
+        Data-parallel, every rank calls it at once (the others through :func:`save_shard`): rank 0
+        writes its shard, then, once all ranks have, the manifest naming their step, and removes
+        the shards of every other step.
+        """
+        if world_size() == 1:
+            return save_checkpoint(self.path, payload)
+        path, frames = save_shard(self, payload), payload["frames"]
+        self._write_manifest(self.partial, frames=frames)
+        kept = {self.shard(r, frames) for r in range(world_size())}
+        for stale in self._shards():
+            if stale not in kept:
+                stale.unlink()
+        return path
+
+    def _shards(self) -> list[Path]:
+        return list(self.partial.glob("checkpoint-*.rank*.pt"))
+
+    @staticmethod
+    def _write_manifest(folder: Path, *, frames: int | None) -> None:
+        write_text_atomic(folder / MANIFEST_NAME, json.dumps({"world_size": world_size(), "frames": frames}))
 
     def finish(self, checkpoint: dict[str, Any], summary: dict[str, Any]) -> Path:
         """Closes the logger, writes the final checkpoint and summary, and replaces the target.
@@ -250,6 +291,8 @@ class RunFolder:
         self._close_logger()
         save_checkpoint(self.path, checkpoint)
         write_text_atomic(self.path / SUMMARY_NAME, json.dumps(summary, indent=2, allow_nan=False))
+        for resume_file in [*self._shards(), self.path / MANIFEST_NAME]:  # a finished run is not resumed
+            resume_file.unlink(missing_ok=True)
         self._commit()
         self.close()
         return self.target
@@ -323,3 +366,23 @@ class RunFolder:
             stale.unlink(missing_ok=True)
         if self.old.exists() and self.folder.exists():
             shutil.rmtree(self.old, ignore_errors=True)
+
+
+def save_shard(folder: RunFolder, payload: dict[str, Any]) -> Path:
+    """Writes this rank's shard of a data-parallel checkpoint (atomically) and waits for every rank's.
+
+    Every rank calls it at the same batch; a rank that could not write raises its error, and the
+    others a RuntimeError naming it, so none waits for a shard that will not come.
+    """
+    path = folder.shard(rank(), payload["frames"])
+    try:
+        save_checkpoint(path, payload)
+        error = None
+    except Exception as err:
+        error = err
+    failed = [r for r, bad in enumerate(gather_objects(error is not None, "checkpoint-shard check")) if bad]
+    if error is not None:
+        raise error
+    if failed:
+        raise RuntimeError(f"rank {failed[0]} could not write its checkpoint shard into {str(folder.partial)!r}")
+    return path

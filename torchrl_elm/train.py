@@ -16,15 +16,23 @@ from typing import Any
 
 import torch
 
+from torchrl_elm.checkpoint import load_checkpoint
 from torchrl_elm.config import ConfigError, TrainConfig
-from torchrl_elm.distributed import gather_objects, join_launch, rank, rank0, world_size
+from torchrl_elm.distributed import (
+    broadcast_object,
+    gather_objects,
+    join_launch,
+    rank,
+    rank0,
+    world_size,
+)
 from torchrl_elm.errors import RunFolderError
 from torchrl_elm.evaluation import eval_seeds
 from torchrl_elm.learners import make_learner, warmup_frames
 from torchrl_elm.loggers import check_logger
 from torchrl_elm.models import MODELS
 from torchrl_elm.pipeline import make_env, make_eval_env
-from torchrl_elm.run_folder import RunFolder
+from torchrl_elm.run_folder import RunFolder, save_shard
 from torchrl_elm.stop_signals import stop_requests
 from torchrl_elm.training_loop import TrainingLoop, env_seeds
 
@@ -49,33 +57,32 @@ def _check_collectors(cfg: TrainConfig, *, resume: bool) -> None:
                           "start the run again")
 
 
+def _resumed_world_problem(cfg: TrainConfig) -> str | None:
+    """Why the run in ``cfg``'s folder cannot resume with this world size (each rank's replay is in
+    its own shard), or None."""
+    out = cfg.output_dir()
+    recorded = (RunFolder(out).manifest() or {"world_size": 1})["world_size"]
+    if recorded == world_size():
+        return None
+    launch = "one process" if recorded == 1 else f"torchrun --nproc-per-node {recorded}"
+    return f"the unfinished run in {str(out)!r} has world_size={recorded}, not {world_size()}: resume it with {launch}"
+
+
 def _check_data_parallel(cfg: TrainConfig, *, resume: bool) -> None:
     """Under ``torchrun``: what is not data-parallel is refused, and every rank must have rank 0's config.
 
     The check gathers every rank's config (its ``seed`` and ``progress`` aside) and rank 0's
-    own verdict on the output folder, so all ranks raise the same ConfigError, none hangs.
+    own verdict on the output folder (with ``resume``, first on its world size), so all ranks
+    raise the same ConfigError, none hangs. A resume in one process is refused a data-parallel
+    run's folder too.
     """
-    world = world_size()
-    if world == 1:
+    problem = _resumed_world_problem(cfg) if resume and rank0() else None
+    if world_size() == 1:
+        if problem is not None:
+            raise ConfigError(problem)
         return
-    problem = None
-    if resume:
-        problem = (f"train --resume of a data-parallel run (world_size={world}) is not supported: a rank's "
-                   "replay lives only in its process, so start the run again")
-    elif MODELS[cfg.model].gradient:
-        problem = f"model {cfg.model!r} (DQN's gradient steps) is not data-parallel: train it in one process"
-    elif cfg.loss_mode != "fitted_q":
-        problem = f"loss_mode={cfg.loss_mode!r} is not data-parallel: use loss_mode=fitted_q under torchrun"
-    elif cfg.frames_per_batch % (cfg.num_envs * cfg.collectors * world):
-        problem = (f"frames_per_batch={cfg.frames_per_batch} must be a multiple of num_envs × collectors × "
-                   f"world_size = {cfg.num_envs * cfg.collectors * world}: the ranks (and their collectors) "
-                   "collect equal shares of each batch")
-    elif rank0():
-        try:
-            RunFolder(cfg.output_dir()).check()
-            check_logger(cfg)
-        except (ConfigError, RunFolderError, ImportError) as err:
-            problem = str(err)
+    if problem is None:
+        problem = _data_parallel_problem(cfg, resume=resume)
     mine = {k: v for k, v in cfg.to_dict().items() if k not in ("seed", "progress")}
     gathered = gather_objects((mine, problem), "start-up config check")
     reference, problem = gathered[0][0], next((p for _, p in gathered if p is not None), None)
@@ -87,23 +94,55 @@ def _check_data_parallel(cfg: TrainConfig, *, resume: bool) -> None:
         raise ConfigError(problem)
 
 
+def _data_parallel_problem(cfg: TrainConfig, *, resume: bool) -> str | None:
+    """Why ``cfg`` cannot train data-parallel (rank 0 also checks the output folder), or None."""
+    world = world_size()
+    if MODELS[cfg.model].gradient:
+        return f"model {cfg.model!r} (DQN's gradient steps) is not data-parallel: train it in one process"
+    if cfg.loss_mode != "fitted_q":
+        return f"loss_mode={cfg.loss_mode!r} is not data-parallel: use loss_mode=fitted_q under torchrun"
+    if cfg.frames_per_batch % (cfg.num_envs * cfg.collectors * world):
+        return (f"frames_per_batch={cfg.frames_per_batch} must be a multiple of num_envs × collectors × "
+                f"world_size = {cfg.num_envs * cfg.collectors * world}: the ranks (and their collectors) "
+                "collect equal shares of each batch")
+    if rank0():
+        try:
+            RunFolder(cfg.output_dir()).check(resume=resume)
+            check_logger(cfg)
+        except (ConfigError, RunFolderError, ImportError) as err:
+            return str(err)
+    return None
+
+
 class FollowerRun:
-    """What a rank other than 0 has for a run folder: nothing is logged, checkpointed or written.
+    """What a rank other than 0 has of the run folder: its checkpoint shards, in rank 0's staging
+    folder; rank 0 logs and writes everything else.
 
     Args:
-        target: the run's ``--out`` (rank 0 writes it).
+        folder: the run folder (rank 0's; on a filesystem the ranks share).
     """
 
     logger = None
-    resume_payload = None
-    finished_summary = None
-    resume_dir = None
 
-    def __init__(self, target: Path) -> None:
-        self.target = self.path = target
+    def __init__(self, folder: RunFolder) -> None:
+        self.folder, self.target, self.path = folder, folder.target, folder.path
+        self.resume_payload: dict[str, Any] | None = None
+        self.finished_summary: dict[str, Any] | None = None
+
+    @property
+    def resume_dir(self) -> str | None:
+        """The unfinished run's folder, where it exists."""
+        return self.folder.resume_dir
+
+    def follow(self, summary: dict[str, Any] | None, frames: int | None) -> None:
+        """Resumes where rank 0 does: its finished run's ``summary``, or this rank's shard at ``frames``."""
+        self.finished_summary = summary
+        if summary is None and frames is not None:
+            self.resume_payload = load_checkpoint(self.folder.shard(rank(), frames))
 
     def checkpoint(self, payload: dict[str, Any]) -> None:
-        """Writes nothing (rank 0 checkpoints)."""
+        """Writes this rank's shard (:func:`~torchrl_elm.run_folder.save_shard`)."""
+        save_shard(self.folder, payload)
 
     def finish(self, checkpoint: dict[str, Any], summary: dict[str, Any]) -> Path:
         """Writes nothing (rank 0 writes the run folder); the target."""
@@ -184,8 +223,10 @@ class TrainingSession:
             _check_budget(dataclasses.replace(self.cfg, frames=frames), warmup_frames(self.cfg))
             self._run.set_budget(frames)
         self.started = True
-        run = self.folder.open(self.cfg, resume=self.resume) if rank0() else FollowerRun(self.folder.target)
+        run = self.folder.open(self.cfg, resume=self.resume) if rank0() else FollowerRun(self.folder)
         with run, stop_requests() as stop:
+            if self.resume:
+                _share_resume_point(run)
             return self._run.execute(run, stop)
 
     def extend(self, frames: int) -> dict[str, Any]:
@@ -195,7 +236,7 @@ class TrainingSession:
         if isinstance(frames, bool) or not isinstance(frames, int) or frames < 1:
             raise ValueError(f"frames must be a positive int, got {frames!r}")
         self._run.set_budget(self.frames + frames)
-        run = self.folder.reopen_finished(self.cfg, step=self.frames) if rank0() else FollowerRun(self.folder.target)
+        run = self.folder.reopen_finished(self.cfg, step=self.frames) if rank0() else FollowerRun(self.folder)
         with run, stop_requests() as stop:
             return self._run.execute(run, stop, more=True)
 
@@ -211,6 +252,20 @@ class TrainingSession:
         if self._own_group:
             torch.distributed.destroy_process_group()
             self._own_group = False
+
+
+def _share_resume_point(run: RunFolder | FollowerRun) -> None:
+    """Rank 0's resume point on every rank: where its run folder had finished, that summary, else
+    the frames of the checkpoint it resumes from, whose shards the other ranks load."""
+    if world_size() == 1:
+        return
+    point = None
+    if rank0():
+        payload = run.resume_payload or {}
+        point = (run.finished_summary or payload.get("summary"), payload.get("frames"))
+    summary, frames = broadcast_object(point, "resume-point broadcast")
+    if not rank0():
+        run.follow(summary, frames)
 
 
 def train(cfg: TrainConfig, *, resume: bool = False) -> dict[str, Any]:

@@ -12,8 +12,9 @@ Data-parallel (``torchrun``, ``world_size`` ranks): the frame counts of the conf
 ``frames_per_batch``, the warm-up, ``buffer_size``, ``eps_frames``, ``eval_interval``) are those of
 all ranks together, each rank collecting and holding its ``1 / world_size`` share, so a config
 trains the same budget at any world size. Rank 0 alone evaluates (its score, broadcast, drives
-every rank's schedule, so all stop together), logs and writes the run folder; a data-parallel
-run writes no periodic checkpoints, as it cannot be resumed.
+every rank's schedule, so all stop together), logs and writes the run folder; at a checkpoint
+every rank writes its own shard (its replay, statistics, envs, RNG) into rank 0's staging folder,
+and a resume with as many ranks has each rank load its own (:mod:`torchrl_elm.run_folder`).
 
 Several collectors (``collectors`` = K > 1): TorchRL's ``MultiSyncCollector`` runs K worker
 processes, each stepping its own ``num_envs`` envs (:func:`worker_env`, seeded apart by
@@ -131,8 +132,7 @@ class TrainingLoop:
         self.stop: StopRequest | None = None
         self.agent = learner.agent
         self.world = world_size()
-        # a rank's replay is in its process alone, a collector worker's envs in the worker's
-        self.resumable = self.world == 1 and cfg.collectors == 1
+        self.resumable = cfg.collectors == 1  # a collector worker's envs live in the worker's process
         self.periodic_seeds = eval_seeds(cfg.seed, cfg.eval_episodes)
         self.schedule = EvalSchedule(interval=cfg.eval_interval, total_frames=cfg.frames,
                                      threshold=resolved_threshold(cfg), stop_on_solve=cfg.stop_on_solve,
