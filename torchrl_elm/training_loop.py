@@ -24,7 +24,7 @@ the evaluations run as with one collector. The policy's parameters and buffers (
 network, and ε, an ``EGreedyModule`` buffer) are in shared memory; after every update
 ``update_policy_weights_()`` copies them there, and the workers, idle between batches, step with
 them from the next batch on. The workers' envs mid-episode live in their processes, so such a run
-writes no periodic checkpoints and cannot be resumed either; the warm-up's random frames come from
+writes no periodic checkpoints and cannot be resumed; the warm-up's random frames come from
 the main process's own envs.
 """
 
