@@ -21,7 +21,7 @@ import pytest
 import torch
 import torch.multiprocessing as mp
 
-from tests.hostile.helpers import figures
+from tests.hostile.helpers import figures, run_cli
 from torchrl_elm.agent_io import load_agent
 from torchrl_elm.config import load_config, save_config
 
@@ -142,18 +142,19 @@ def test_online_mode_and_a_one_process_run_are_refused_under_torchrun(tmp_path):
     port, out = _free_port(), tmp_path / "run"
     _all_refused([_cli(r, port, out, "--set", "loss_mode=online") for r in range(WORLD)],
                   "loss_mode='online' is not data-parallel: use loss_mode=fitted_q under torchrun")
-    (tmp_path / ".run.partial").mkdir()  # a killed one-process run's staging folder
+    (tmp_path / ".run.partial").mkdir()  # a killed one-process run's staging folder: resumed by 2 ranks
     save_config(load_config(env="CartPole-v1", model="elm", threads=1, logger="none", dist_timeout_s=5.0),
                 tmp_path / ".run.partial" / "config.yaml")
     _all_refused(_launch(WORLD, "train", "--resume", str(out)),
                   f"the unfinished run in {str(out)!r} has world_size=1, not 2: resume it with one process")
 
 
-def test_a_killed_two_rank_run_resumes_to_the_uninterrupted_run(two_ranks, tmp_path):
+def test_a_killed_two_rank_run_resumes_to_the_uninterrupted_run(two_ranks, tmp_path, capsys):
     """SIGKILL of both ranks after a checkpoint, then ``--resume`` with 2 ranks: the β and the
     figures of :func:`two_ranks`' run of the same config (checkpoints change no number). The
     statistics each rank restores are its own to the bit, and gloo sums the same two numbers in
-    the same order, so the equality is exact. Other world sizes are refused first.
+    the same order, so the equality is exact. A resume in one process is refused first (under
+    torchrun with another world size: the test above, whose launches cost less than a third rank).
     """
     runs, ranks = two_ranks
     out, config = tmp_path / "run", tmp_path / "small.yaml"
@@ -170,12 +171,10 @@ def test_a_killed_two_rank_run_resumes_to_the_uninterrupted_run(two_ranks, tmp_p
             proc.kill()
             proc.communicate()
     assert not out.exists() and json.loads(manifest.read_text())["world_size"] == WORLD
-    resume = ("train", "--resume", str(out))
-    alone, three = _launch(1, *resume), _launch(3, *resume)  # side by side: both are refused before any write
-    for procs, world in ((alone, 1), (three, 3)):
-        _all_refused(procs, f"the unfinished run in {str(out)!r} has world_size=2, not {world}: resume it with "
-                            "torchrun --nproc-per-node 2")
-    for proc in _launch(WORLD, *resume):
+    code, _, err = run_cli(["train", "--resume", str(out)], capsys)  # this process: no torchrun
+    assert (code, err) == (2, f"torchrl-elm: error: the unfinished run in {str(out)!r} has world_size=2, not 1: "
+                              "resume it with torchrun --nproc-per-node 2")
+    for proc in _launch(WORLD, "train", "--resume", str(out)):
         _, err = proc.communicate(timeout=120)
         assert proc.returncode == 0, err
     assert figures(out) == figures(runs / "cartpole")

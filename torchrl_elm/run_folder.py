@@ -291,8 +291,8 @@ class RunFolder:
         self._close_logger()
         save_checkpoint(self.path, checkpoint)
         write_text_atomic(self.path / SUMMARY_NAME, json.dumps(summary, indent=2, allow_nan=False))
-        for resume_file in [*self._shards(), self.path / MANIFEST_NAME]:  # a finished run is not resumed
-            resume_file.unlink(missing_ok=True)
+        for resume_file in [*self._shards(), *self.path.glob(MANIFEST_NAME)]:  # a finished run is not resumed
+            resume_file.unlink()
         self._commit()
         self.close()
         return self.target
