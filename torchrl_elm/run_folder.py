@@ -253,10 +253,9 @@ class RunFolder:
                                  f"not {asked[key]!r}: resume it with its own config")
         for stale in self.partial.glob(f".*{TEMP_SUFFIX}"):
             stale.unlink()
-        frames = (self.manifest() or {}).get("frames")
-        if (self.partial / CHECKPOINT_NAME).is_file():  # a data-parallel run's only while it finishes
+        if (self.partial / CHECKPOINT_NAME).is_file():  # a data-parallel run has one only while it finishes
             self.resume_payload = load_checkpoint(self.partial)
-        elif frames is not None:
+        elif (frames := (self.manifest() or {}).get("frames")) is not None:  # rank 0's shard
             self.resume_payload = load_checkpoint(self.shard(0, frames))
 
     def checkpoint(self, payload: dict[str, Any]) -> Path:
