@@ -17,6 +17,7 @@ from typing import Any
 import torch
 
 from torchrl_elm.checkpoint import load_checkpoint
+from torchrl_elm.collectors import env_seeds
 from torchrl_elm.config import ConfigError, TrainConfig
 from torchrl_elm.distributed import (
     broadcast_object,
@@ -34,7 +35,7 @@ from torchrl_elm.models import MODELS
 from torchrl_elm.pipeline import make_env, make_eval_env
 from torchrl_elm.run_folder import RunFolder, save_shard
 from torchrl_elm.stop_signals import stop_requests
-from torchrl_elm.training_loop import TrainingLoop, env_seeds
+from torchrl_elm.training_loop import TrainingLoop
 
 
 def _check_budget(cfg: TrainConfig, warmup: int) -> None:

@@ -16,16 +16,11 @@ every rank's schedule, so all stop together), logs and writes the run folder; at
 every rank writes its own shard (its replay, statistics, envs, RNG) into rank 0's staging folder,
 and a resume with as many ranks has each rank load its own (:mod:`torchrl_elm.run_folder`).
 
-Several collectors (``collectors`` = K > 1): TorchRL's ``MultiSyncCollector`` runs K worker
-processes, each stepping its own ``num_envs`` envs (:func:`worker_env`, seeded apart by
-:func:`env_seeds`) with its copy of the exploring policy, and each batch is their K equal shares
-stacked, ``frames_per_batch / world_size`` frames in all, so the frame counter, ε's schedule and
-the evaluations run as with one collector. The policy's parameters and buffers (β or the DQN's
-network, and ε, an ``EGreedyModule`` buffer) are in shared memory; after every update
-``update_policy_weights_()`` copies them there, and the workers, idle between batches, step with
-them from the next batch on. The workers' envs mid-episode live in their processes, so such a run
-writes no periodic checkpoints and cannot be resumed; the warm-up's random frames come from
-the main process's own envs.
+Several collectors (``collectors`` = K > 1): :mod:`torchrl_elm.collectors` builds TorchRL's
+``MultiSyncCollector`` of K worker processes; each batch is their equal shares stacked, so the
+frame counter, ε's schedule and the evaluations run as with one collector, and after every update
+the new weights and ε reach the workers. Such a run writes no periodic checkpoints and cannot be
+resumed (the workers' envs mid-episode live in their processes).
 """
 
 from __future__ import annotations
@@ -34,17 +29,15 @@ import dataclasses
 import logging
 import signal
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
-from functools import partial
 from typing import Any
 
 import torch
-from torchrl.collectors import BaseCollector, Collector, MultiSyncCollector
+from torchrl.collectors import BaseCollector, Collector
 
 from torchrl_elm.checkpoint import rng_state, set_rng_state
+from torchrl_elm.collectors import make_collector, sync_workers
 from torchrl_elm.config import TrainConfig
-from torchrl_elm.distributed import any_rank, broadcast_object, rank, rank0, world_size
+from torchrl_elm.distributed import any_rank, broadcast_object, rank0, world_size
 from torchrl_elm.divergence import Diverged
 from torchrl_elm.episodes import finished_episodes
 from torchrl_elm.errors import CollectiveFailed, TrainingFailed, TrainingInterrupted, one_line
@@ -52,7 +45,7 @@ from torchrl_elm.eval_schedule import EvalSchedule
 from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate, final_eval_seeds
 from torchrl_elm.learners import Learner, warmup_frames
 from torchrl_elm.loggers import log_final_metrics, log_metrics, log_video, takes_video
-from torchrl_elm.pipeline import DQNAgent, ELMAgent, env_reward_threshold, make_env, make_eval_env
+from torchrl_elm.pipeline import DQNAgent, ELMAgent, env_reward_threshold, make_eval_env
 from torchrl_elm.recording import record_episode
 from torchrl_elm.resume_state import (
     collector_state,
@@ -70,48 +63,6 @@ log = logging.getLogger(__name__)
 def resolved_threshold(cfg: TrainConfig) -> float | None:
     """``cfg.threshold`` or the env spec's ``reward_threshold``."""
     return cfg.threshold if cfg.threshold is not None else env_reward_threshold(cfg.env)
-
-
-def env_seeds(cfg: TrainConfig, rank: int) -> tuple[int, list[int]]:
-    """The first env seed of a rank's own envs and of each collector worker's (none with one collector).
-
-    Each set of ``num_envs`` envs takes ``num_envs`` consecutive seeds (see
-    :func:`~torchrl_elm.pipeline.make_env`), so no two envs of a run share one; with one collector
-    the seeds are those of a run without collectors.
-
-    Examples:
-        >>> from torchrl_elm.config import load_config
-        >>> env_seeds(load_config(num_envs=2, frames_per_batch=600, collectors=3), rank=1)
-        (8, [10, 12, 14])
-        >>> env_seeds(load_config(num_envs=2), rank=1)
-        (2, [])
-    """
-    k = cfg.collectors
-    first = cfg.seed + rank * cfg.num_envs * (1 if k == 1 else k + 1)
-    return first, [first + (i + 1) * cfg.num_envs for i in range(k)] if k > 1 else []
-
-
-def worker_env(cfg: TrainConfig, seed: int):
-    """A collector worker's ``num_envs`` envs, made in the worker process, whose torch RNG (its
-    ε-greedy draws) it seeds with ``seed`` too."""
-    torch.manual_seed(seed)
-    return make_env(cfg, seed=seed, num_envs=cfg.num_envs)
-
-
-@contextmanager
-def _sigint_blocked() -> Iterator[None]:
-    """SIGINT blocked in this thread for the block, and so in the processes it starts, for good.
-
-    A Ctrl-C reaches the whole process group: the collector workers never see it (from their
-    first instruction on, before their imports), and the main process, which still receives it
-    (in another thread, or once unblocked), stops at a batch boundary
-    (:mod:`~torchrl_elm.stop_signals`) and shuts them down.
-    """
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def _evaluate(agent: ELMAgent | DQNAgent, env, seeds: list[int]) -> EvalResult:
@@ -232,17 +183,10 @@ class TrainingLoop:
 
     def _collector(self) -> BaseCollector:
         """An endless collector: the loop stops at the budget, so the collector never closes the env
-        and a later budget (:meth:`set_budget`) goes on from the same step. With ``collectors > 1``,
-        a ``MultiSyncCollector`` of that many workers (their batches stacked, worker-major)."""
-        cfg, frames = self.cfg, self.cfg.frames_per_batch // self.world
-        if cfg.collectors == 1:
-            collector = Collector(self.env, self.agent.policy, frames_per_batch=frames, total_frames=-1,
-                                  auto_register_policy_transforms=True)
-        else:
-            makers = [partial(worker_env, cfg, seed) for seed in env_seeds(cfg, rank())[1]]
-            with self.times.untimed(), _sigint_blocked():  # seconds.encode: the main process's encoding alone
-                collector = MultiSyncCollector(makers, self.agent.policy, frames_per_batch=frames, total_frames=-1,
-                                               cat_results="stack", auto_register_policy_transforms=True)
+        and a later budget (:meth:`set_budget`) goes on from the same step."""
+        with self.times.untimed():  # seconds.encode: the main process's encoding alone
+            collector = make_collector(self.cfg, self.env, self.agent.policy,
+                                       frames_per_batch=self.cfg.frames_per_batch // self.world)
         self.batch_iterator = iter(collector)
         return collector
 
@@ -368,8 +312,7 @@ class TrainingLoop:
 
     def _update(self) -> None:
         self.metrics = self._guarded(self.learner.update)
-        if isinstance(self.collector, MultiSyncCollector):  # the new β (or network) and ε, to the workers
-            self.collector.update_policy_weights_()
+        sync_workers(self.collector)
 
     # ------------------------------------------------------------------ checkpoints
     def _checkpoint(self) -> None:
