@@ -15,8 +15,10 @@ Examples:
     'maze_helm.yaml'
     >>> default_recipe("torchrl_elm/Maze-v0", "helm")
     'maze_helm'
-    >>> default_recipe("torchrl_elm/ObjectSorting-v0", "lrf") is None  # its recipe sorts by colour
+    >>> default_recipe("torchrl_elm/TargetReach-v0", "lrf") is None  # its recipe fixes 4 targets
     True
+    >>> default_recipe("torchrl_elm/ObjectSorting-v0", "lrf")  # by shape, the env's default
+    'object_sorting_shape_lrf'
 """
 
 from __future__ import annotations
