@@ -143,7 +143,7 @@ def _train(args: argparse.Namespace) -> int:
         recipe = None if args.config is not None or args.no_recipe else default_recipe(
             args.env or TrainConfig.env, args.model or TrainConfig.model)
         agent = Agent(_config(args, recipe))
-        if recipe is not None:  # once everything is checked: a bad input stays one line
+        if recipe is not None and rank0():  # once everything is checked: a bad input stays one line
             print(f"torchrl-elm: training the recipe {recipe} ({recipe_path(recipe)}), the tuned settings of "
                   f"{agent.config.env} with {agent.config.model}; flags and --set override it, --no-recipe "
                   "trains the bare defaults", file=sys.stderr)
