@@ -182,7 +182,7 @@ class TrainingSession:
             _check_data_parallel(cfg, resume=resume)  # first: a rank that failed alone would leave the others waiting
             _check_budget(cfg, warmup_frames(cfg))
             _check_collectors(cfg, resume=resume)
-            if rank0():  # the other ranks write nothing
+            if world_size() == 1:  # under torchrun rank 0 checked both in _check_data_parallel
                 self.folder.check(resume=resume)
                 check_logger(cfg)
         except BaseException:
