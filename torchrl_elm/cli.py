@@ -43,7 +43,7 @@ from torchrl_elm.errors import (
     resume_hint,
 )
 from torchrl_elm.models import MODELS
-from torchrl_elm.recipes import RECIPES, config_file, default_recipe, recipe_path, recipes
+from torchrl_elm.recipes import RECIPES, TIERS, config_file, default_recipe, recipe_path, recipes
 
 EXIT_USAGE = 2
 EXIT_INTERNAL = 1
@@ -101,6 +101,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_bench(sub)
     listing = sub.add_parser("recipes", help="list the shipped recipes (tuned configs, by name)")
     listing.add_argument("--env", help="only the recipes of this Gymnasium id")
+    listing.add_argument("--tier", choices=TIERS, help="only the recipes of this difficulty tier")
     return parser
 
 
@@ -111,6 +112,8 @@ def _add_bench(sub) -> None:
     bench.add_argument("--models", help="comma-separated models of --task, e.g. elm,helm,lrf,chelm,dqn")
     bench.add_argument("--recipes", help="comma-separated recipe names (torchrl-elm recipes), "
                                          "instead of --task/--models")
+    bench.add_argument("--tier", choices=TIERS, help="every shipped recipe of this tier (torchrl-elm recipes "
+                                                     "--tier), instead of --task/--models or --recipes")
     bench.add_argument("--configs", default=str(DEFAULT_CONFIGS), help="folder of the recipes (default: %(default)s)")
     bench.add_argument("--seeds", default="0-4", help="training seeds: 0-4, 0,2,5 or 0-2,7 (default: %(default)s)")
     bench.add_argument("--jobs", type=int, default=2, help="runs at a time, one core each (default: %(default)s)")
@@ -185,15 +188,15 @@ def _config(args: argparse.Namespace, recipe: str | None = None) -> TrainConfig:
 
 
 def _recipes(args: argparse.Namespace) -> int:
-    shown = [r for r in recipes() if args.env is None or r.env == args.env]
+    shown = [r for r in recipes() if args.env in (None, r.env) and args.tier in (None, r.tier)]
     if not shown:
-        raise ConfigError(f"no recipe trains --env {args.env!r}; envs with recipes: "
-                          f"{', '.join(sorted({r.env for r in recipes()}))}")
-    print(f"{'recipe':<28} {'env':<32} {'model':<6} {'frames':>7}  settings")
+        raise ConfigError(f"no recipe of tier {args.tier or 'any'} trains --env {args.env!r}; envs with recipes: "
+                          f"{', '.join(sorted({r.env for r in recipes() if args.tier in (None, r.tier)}))}")
+    print(f"{'recipe':<34} {'env':<32} {'model':<6} {'tier':<7} {'frames':>7}  settings")
     for r in shown:
         settings = "env defaults: trained by --env/--model alone" if r.is_default else \
             ", ".join(f"{k}={v}" for k, v in r.env_kwargs.items())
-        print(f"{r.name:<28} {r.env:<32} {r.model:<6} {r.frames or '':>7}  {settings}")
+        print(f"{r.name:<34} {r.env:<32} {r.model:<6} {r.tier:<7} {r.frames or '':>7}  {settings}")
     print(f"(files in {RECIPES}; train one with --config NAME)")
     return 0
 
@@ -221,7 +224,7 @@ def _bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from torchrl_elm.bench.runner import BenchSpec, run_bench
 
     if args.render is not None:
-        given = [f"--{n}" for n in ("task", "models", "recipes", "out") if getattr(args, n) is not None]
+        given = [f"--{n}" for n in ("task", "models", "recipes", "tier", "out") if getattr(args, n) is not None]
         if given or args.resume or args.overrides:
             raise ConfigError(f"--render only re-renders an existing benchmark: drop {', '.join(given) or '--resume/--set'}")
         for path in render(args.render):
@@ -230,9 +233,15 @@ def _bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
         return 0
     if args.out is None:
         raise ConfigError("bench needs --out DIR (or --render DIR)")
-    if (args.recipes is None) == (args.task is None):
-        raise ConfigError("bench needs either --recipes NAME,... or --task TASK --models MODEL,...")
-    if args.task is not None:
+    chosen = [f"--{n}" for n in ("task", "recipes", "tier") if getattr(args, n) is not None]
+    if len(chosen) != 1:
+        raise ConfigError("bench needs one of --recipes NAME,..., --task TASK --models MODEL,... or --tier TIER"
+                          + (f"; got {' and '.join(chosen)}" if chosen else ""))
+    if args.tier is not None:
+        if args.models is not None:
+            raise ConfigError("--models goes with --task; --tier runs every recipe of the tier")
+        recipes = [load_recipe(r.name, args.configs) for r in recipes() if r.tier == args.tier]
+    elif args.task is not None:
         if args.models is None:
             raise ConfigError(f"--task {args.task} needs --models, e.g. --models elm,helm,dqn")
         recipes = task_recipes(args.task, parse_list(args.models, "--models"), args.configs)

@@ -7,6 +7,11 @@ installed (``torchrl-elm train --config maze_helm``, ``Agent("maze_helm")``), an
 without ``--config`` trains it (:func:`default_recipe`). Recipes that make their env easier
 (sorting by colour, fixed targets) must be asked for by name.
 
+Each recipe belongs to a **tier** (:attr:`RecipeInfo.tier`): ``"default"`` (the env at its own
+settings), ``"hard"`` (tagged ``hard``: unseen mazes, 3 links, depth 20, 6 classes, a patterned
+opponent) or ``"easy"`` (an easier variant). ``torchrl-elm recipes --tier hard`` lists a tier and
+``torchrl-elm bench --tier hard`` runs it.
+
 Relative paths inside a config file (``model_kwargs.trunk``) are relative to that file, so the
 CH-ELM recipes find the digits-pretrained trunk shipped in ``trunks/``.
 
@@ -19,6 +24,8 @@ Examples:
     True
     >>> default_recipe("torchrl_elm/ObjectSorting-v0", "lrf")  # by shape, the env's default
     'object_sorting_shape_lrf'
+    >>> [r.name for r in recipes() if r.tier == "hard" and r.model == "dqn"][:2]
+    ['maze_unseen11_dqn', 'maze_unseen7_dqn']
 """
 
 from __future__ import annotations
@@ -33,6 +40,9 @@ from torchrl_elm.safe_yaml import load_yaml
 
 RECIPES = Path(__file__).resolve().parent
 """The folder of the shipped recipes' YAML files."""
+
+TIERS = ("easy", "default", "hard")
+"""The recipes' difficulty tiers (:attr:`RecipeInfo.tier`)."""
 
 
 class UnknownRecipe(ConfigError):
@@ -49,6 +59,7 @@ class RecipeInfo:
         model: its ``model`` field.
         env_kwargs: its difficulty knobs (empty: the env's own defaults).
         frames: its frame budget.
+        tags: its ``tags`` field (``hard`` marks tier "hard").
     """
 
     name: str
@@ -56,11 +67,17 @@ class RecipeInfo:
     model: str
     env_kwargs: dict[str, Any]
     frames: int | None
+    tags: tuple[str, ...] = ()
 
     @property
     def is_default(self) -> bool:
         """Trained by ``--env ENV --model MODEL`` without ``--config`` (the env at its defaults)."""
         return not self.env_kwargs
+
+    @property
+    def tier(self) -> str:
+        """``"hard"`` (tagged so), ``"default"`` (the env at its own settings) or ``"easy"``."""
+        return "hard" if "hard" in self.tags else "default" if self.is_default else "easy"
 
 
 def config_file(source: str | Path) -> Path:
@@ -98,13 +115,14 @@ def recipes() -> tuple[RecipeInfo, ...]:
     for path in sorted(RECIPES.glob("*.yaml")):
         data = load_yaml(path.read_text()) or {}
         found.append(RecipeInfo(path.stem, str(data.get("env", "torchrl_elm/Maze-v0")), str(data.get("model", "helm")),
-                                dict(data.get("env_kwargs") or {}), data.get("frames")))
+                                dict(data.get("env_kwargs") or {}), data.get("frames"),
+                                tuple(data.get("tags") or ())))
     return tuple(found)
 
 
 def default_recipe(env: str, model: str) -> str | None:
     """The name of the recipe that trains ``model`` on ``env`` at the env's default settings, if any."""
-    matches = [r.name for r in recipes() if r.env == env and r.model == model and r.is_default]
+    matches = [r.name for r in recipes() if r.env == env and r.model == model and r.tier == "default"]
     if len(matches) > 1:  # a shipped-recipe invariant, checked by the tests
         raise RuntimeError(f"recipes {matches} all claim ({env}, {model})")
     return matches[0] if matches else None
