@@ -240,16 +240,16 @@ def _bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
     if args.tier is not None:
         if args.models is not None:
             raise ConfigError("--models goes with --task; --tier runs every recipe of the tier")
-        recipes = [load_recipe(r.name, args.configs) for r in recipes() if r.tier == args.tier]
+        to_run = [load_recipe(r.name, args.configs) for r in recipes() if r.tier == args.tier]
     elif args.task is not None:
         if args.models is None:
             raise ConfigError(f"--task {args.task} needs --models, e.g. --models elm,helm,dqn")
-        recipes = task_recipes(args.task, parse_list(args.models, "--models"), args.configs)
+        to_run = task_recipes(args.task, parse_list(args.models, "--models"), args.configs)
     else:
         if args.models is not None:
             raise ConfigError("--models goes with --task; with --recipes name the recipes themselves")
-        recipes = [load_recipe(n, args.configs) for n in parse_list(args.recipes, "--recipes")]
-    spec = BenchSpec(recipes, parse_seeds(args.seeds), Path(args.out), jobs=args.jobs, overrides=args.overrides,
+        to_run = [load_recipe(n, args.configs) for n in parse_list(args.recipes, "--recipes")]
+    spec = BenchSpec(to_run, parse_seeds(args.seeds), Path(args.out), jobs=args.jobs, overrides=args.overrides,
                      resume=args.resume, command=shlex.join(["torchrl-elm", *argv]))
     results = run_bench(spec, on_run=lambda line: print(line, flush=True))
     for path in render(args.out):
