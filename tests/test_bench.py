@@ -23,6 +23,7 @@ from torchrl_elm.bench.stats import mean_ci, median_iqr
 from torchrl_elm.bench.table import render_markdown, rows, speedup, table_lines
 from torchrl_elm.bench.trunks import ensure_trunk
 from torchrl_elm.cli import main
+from torchrl_elm.recipes import recipes
 from torchrl_elm.recipes import RECIPES as RECIPE_FOLDER
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -199,7 +200,9 @@ def test_a_failed_run_is_recorded_and_counted(tmp_path, capsys):
     (["--recipes", "maze_elm", "--set", "framez=3"], "unknown config key 'framez'"),
     (["--recipes", "maze_elm", "--set", "frames=-3"], "frames must be >= 1, got -3"),
     (["--task", "maze"], "--task maze needs --models"),
-    ([], "either --recipes NAME,... or --task TASK --models MODEL,..."),
+    ([], "one of --recipes NAME,..., --task TASK --models MODEL,... or --tier TIER"),
+    (["--tier", "hard", "--task", "maze", "--models", "elm"], "got --task and --tier"),
+    (["--tier", "hard", "--models", "elm"], "--tier runs every recipe of the tier"),
 ])
 def test_bad_input_exits_2_with_one_line_naming_the_value(configs, tmp_path, capsys, args, message):
     out = tmp_path / "b"
@@ -207,6 +210,19 @@ def test_bad_input_exits_2_with_one_line_naming_the_value(configs, tmp_path, cap
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
     assert not out.exists()
+
+
+def test_a_tier_benches_every_shipped_recipe_of_it(tmp_path, monkeypatch, capsys):
+    import torchrl_elm.bench.report as report
+    import torchrl_elm.bench.runner as runner
+
+    planned = []
+    monkeypatch.setattr(runner, "run_bench", lambda spec, on_run: planned.append(spec) or {"runs": []})
+    monkeypatch.setattr(report, "render", lambda out: [])
+    assert main(["bench", "--tier", "hard", "--seeds", "0", "--out", str(tmp_path / "b")]) == 0
+    names = {r.name for r in planned[0].recipes}
+    assert names == {r.name for r in recipes() if "hard" in r.tags}
+    assert {"maze_unseen7_helm", "maze_unseen7_dqn", "rock_paper_scissors_patterned_lrf"} <= names
 
 
 def test_render_of_a_folder_without_results(tmp_path, capsys):

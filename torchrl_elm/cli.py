@@ -190,7 +190,8 @@ def _config(args: argparse.Namespace, recipe: str | None = None) -> TrainConfig:
 def _recipes(args: argparse.Namespace) -> int:
     shown = [r for r in recipes() if args.env in (None, r.env) and args.tier in (None, r.tier)]
     if not shown:
-        raise ConfigError(f"no recipe of tier {args.tier or 'any'} trains --env {args.env!r}; envs with recipes: "
+        of_tier = f" of tier {args.tier}" if args.tier else ""
+        raise ConfigError(f"no recipe{of_tier} trains --env {args.env!r}; envs with recipes{of_tier}: "
                           f"{', '.join(sorted({r.env for r in recipes() if args.tier in (None, r.tier)}))}")
     print(f"{'recipe':<34} {'env':<32} {'model':<6} {'tier':<7} {'frames':>7}  settings")
     for r in shown:
@@ -240,7 +241,7 @@ def _bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
     if args.tier is not None:
         if args.models is not None:
             raise ConfigError("--models goes with --task; --tier runs every recipe of the tier")
-        to_run = [load_recipe(r.name, args.configs) for r in recipes() if r.tier == args.tier]
+        to_run = [load_recipe(r.name) for r in recipes() if r.tier == args.tier]  # the shipped ones
     elif args.task is not None:
         if args.models is None:
             raise ConfigError(f"--task {args.task} needs --models, e.g. --models elm,helm,dqn")
