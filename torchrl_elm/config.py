@@ -14,8 +14,10 @@ from typing import Any, Literal, get_args, get_origin, get_type_hints
 import torch
 import yaml
 
+from torchrl_elm.config_files import read_config_file, yaml_problem
+from torchrl_elm.errors import ConfigError
 from torchrl_elm.models import MODELS
-from torchrl_elm.safe_yaml import MAX_BYTES, load_yaml
+from torchrl_elm.safe_yaml import load_yaml
 
 LoggerName = Literal["csv", "tensorboard", "wandb", "none"]
 PresetName = Literal["none", "atari"]
@@ -25,10 +27,6 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 """Config values a ``preset`` sets in :func:`load_config` unless the file, a flag or ``--set`` gives
 them (the atari preset's env-side steps are in :mod:`torchrl_elm.atari`)."""
-
-
-class ConfigError(ValueError):
-    """A configuration value or key is invalid (the CLI prints it as one line, exit code 2)."""
 
 
 @dataclass
@@ -361,7 +359,7 @@ def parse_override(item: str) -> tuple[list[str], Any]:
     try:
         value = load_yaml(raw) if raw.strip() else None
     except yaml.YAMLError as err:
-        raise ConfigError(f"cannot parse the value of {key!r}: {_problem(err)}") from err
+        raise ConfigError(f"cannot parse the value of {key!r}: {yaml_problem(err)}") from err
     return path, value
 
 
@@ -370,21 +368,14 @@ def load_config(
     overrides: list[str] | tuple[str, ...] = (),
     **values: Any,
 ) -> TrainConfig:
-    """Builds a TrainConfig from a YAML file, keyword values, then ``KEY=VALUE`` overrides.
+    """Builds a TrainConfig from a YAML file (its ``extends`` chain applied, relative paths resolved:
+    :mod:`torchrl_elm.config_files`), keyword values, then ``KEY=VALUE`` overrides.
 
     Examples:
         >>> load_config(overrides=["model=elm", "model_kwargs.num_features=64"]).model_kwargs
         {'num_features': 64}
     """
-    data: dict[str, Any] = {}
-    if path is not None:
-        file = Path(path)
-        if not file.is_file():
-            raise ConfigError(f"config file not found: {str(file)!r}")
-        loaded = _read_yaml_file(file) or {}
-        if not isinstance(loaded, dict):
-            raise ConfigError(f"config file {str(file)!r} must hold a mapping, got {type(loaded).__name__}")
-        data.update(_paths_relative_to(file.parent, loaded))
+    data: dict[str, Any] = dict(read_config_file(path)) if path is not None else {}
     data.update({k: v for k, v in values.items() if v is not None})
     for item in overrides:
         keys, value = parse_override(item)
@@ -405,16 +396,6 @@ def load_config(
     return TrainConfig(**{**defaults, **data})
 
 
-def _paths_relative_to(folder: Path, data: dict[str, Any]) -> dict[str, Any]:
-    """A config file's relative ``model_kwargs.trunk`` resolved against the file's ``folder``
-    (a shipped recipe finds its shipped trunk wherever the package is installed)."""
-    kwargs = data.get("model_kwargs")
-    trunk = kwargs.get("trunk") if isinstance(kwargs, dict) else None
-    if not isinstance(trunk, str) or Path(trunk).is_absolute():
-        return data
-    return {**data, "model_kwargs": {**kwargs, "trunk": str(folder.resolve() / trunk)}}
-
-
 def replace_config(cfg: TrainConfig, **values: Any) -> TrainConfig:
     """A copy of ``cfg`` with ``values`` (None is a value here), validated; an unknown key is a ConfigError.
 
@@ -426,29 +407,6 @@ def replace_config(cfg: TrainConfig, **values: Any) -> TrainConfig:
         if key not in _fields():
             raise _unknown_key(key)
     return dataclasses.replace(cfg, **values)
-
-
-def _problem(err: yaml.YAMLError) -> str:
-    """A YAML error as one line: what is wrong and where."""
-    problem = getattr(err, "problem", None) or str(err)
-    mark = getattr(err, "problem_mark", None)
-    return f"{problem} (line {mark.line + 1}, column {mark.column + 1})" if mark is not None else problem
-
-
-def _read_yaml_file(file: Path) -> Any:
-    """The YAML in ``file``, or a ConfigError saying why it cannot be read."""
-    try:
-        if file.stat().st_size > MAX_BYTES:
-            raise ConfigError(f"config file {str(file)!r} is larger than {MAX_BYTES} bytes")
-        text = file.read_text(encoding="utf-8")
-    except UnicodeDecodeError as err:
-        raise ConfigError(f"config file {str(file)!r} is not UTF-8 text") from err
-    except OSError as err:
-        raise ConfigError(f"cannot read config file {str(file)!r}: {err.strerror}") from err
-    try:
-        return load_yaml(text)
-    except yaml.YAMLError as err:
-        raise ConfigError(f"config file {str(file)!r} is not valid YAML: {_problem(err)}") from err
 
 
 def save_config(cfg: TrainConfig, path: str | Path) -> None:

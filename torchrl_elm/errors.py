@@ -1,6 +1,6 @@
 """What can go wrong in a run, as exception types the CLI maps to its exit codes.
 
-Bad input (exit code 2) is :class:`~torchrl_elm.config.ConfigError`, :class:`RunFolderError`,
+Bad input (exit code 2) is :class:`ConfigError`, :class:`RunFolderError`,
 :class:`CheckpointError` and the other ``ValueError`` / ``TypeError`` / ``FileNotFoundError``
 raised before a run starts. Once a run has started, a failure is not the user's input:
 :class:`TrainingFailed` (exit code 1; :class:`NumericalFailure` when the solve diverged), and a
@@ -17,6 +17,11 @@ Examples:
 from __future__ import annotations
 
 import signal
+
+
+class ConfigError(ValueError):
+    """A configuration value or key is invalid (the CLI prints it as one line, exit code 2);
+    importable from :mod:`torchrl_elm.config` too, where the configs are built."""
 
 
 class RunFolderError(ValueError):

@@ -35,8 +35,8 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
-from torchrl_elm.config import ConfigError
-from torchrl_elm.safe_yaml import load_yaml
+from torchrl_elm.config_files import read_config_file
+from torchrl_elm.errors import ConfigError
 
 RECIPES = Path(__file__).resolve().parent
 """The folder of the shipped recipes' YAML files."""
@@ -113,7 +113,7 @@ def recipes() -> tuple[RecipeInfo, ...]:
     """Every shipped recipe, by name."""
     found = []
     for path in sorted(RECIPES.glob("*.yaml")):
-        data = load_yaml(path.read_text()) or {}
+        data = read_config_file(path)
         found.append(RecipeInfo(path.stem, str(data.get("env", "torchrl_elm/Maze-v0")), str(data.get("model", "helm")),
                                 dict(data.get("env_kwargs") or {}), data.get("frames"),
                                 tuple(data.get("tags") or ())))
