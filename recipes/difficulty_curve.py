@@ -6,7 +6,7 @@
     python recipes/difficulty_curve.py ... --set frames=40000   # every run with a larger budget
 
 Each value is one ``torchrl-elm bench`` of the recipes with ``--set KNOB=VALUE`` (the same measured
-child processes, probes and resume), in ``OUT/<value>/``; everything else is the recipe's own
+child processes, probes, resume, ``results.md`` and ``curves.png``), in ``OUT/<value>/``; everything else is the recipe's own
 (budget, evaluation, stop rule). Writes ``OUT/curve.json`` (every value's table rows),
 ``OUT/curve.md`` (seeds solved, held-out success and return per recipe × value) and
 ``OUT/curve.png`` (held-out success vs the value, one line per recipe, a band of the 95% CI).
@@ -24,6 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this checkout's torchrl_elm when run as a script
 
 from torchrl_elm.bench.plan import load_recipe, parse_list, parse_seeds  # noqa: E402
+from torchrl_elm.bench.report import render  # noqa: E402
 from torchrl_elm.bench.runner import BenchSpec, run_bench  # noqa: E402
 from torchrl_elm.bench.table import rows  # noqa: E402
 from torchrl_elm.machine import machine_info  # noqa: E402
@@ -38,6 +39,7 @@ def curve(recipes: list[str], knob: str, values: list[str], seeds: list[int], ou
         spec = BenchSpec(plan, seeds, out / value, jobs=jobs, overrides=[*overrides, f"{knob}={value}"],
                          resume=resume, command=" ".join(sys.argv))
         results = run_bench(spec, on_run=lambda line, v=value: print(f"{knob}={v}: {line}", flush=True))
+        render(out / value)  # its results.md and curves.png, as torchrl-elm bench writes them
         points.append({"value": value, "rows": rows(results)})
     return {"knob": knob, "values": values, "recipes": recipes, "seeds": seeds, "overrides": list(overrides),
             "machine": machine_info(),

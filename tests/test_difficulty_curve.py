@@ -21,6 +21,7 @@ def test_a_curve_benches_each_value_and_tabulates_and_plots_it(tmp_path):
         assert row["recipe"] == "maze_elm" and row["seeds"] == 1 and row["failed"] == 0
         config = (out / point["value"] / "runs" / "maze_elm" / "s0" / "config.yaml").read_text()
         assert f"size: {point['value']}" in config and "frames: 120" in config
+        assert (out / point["value"] / "results.md").is_file()
     table = script.markdown(result)
     assert "| maze_elm | 9 | " in table and "| maze_elm | 5 | " in table
     script.plot(result, tmp_path / "curve.png")
