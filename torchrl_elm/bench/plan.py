@@ -17,11 +17,10 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from torchrl_elm.config import ConfigError
+from torchrl_elm.config_files import read_config_file
 from torchrl_elm.recipes import RECIPES
-from torchrl_elm.safe_yaml import load_yaml
 
 DEFAULT_CONFIGS = RECIPES
 """Where recipe names resolve: the recipes shipped in the package (:mod:`torchrl_elm.recipes`)."""
@@ -96,13 +95,12 @@ def load_recipe(name: str, configs: Path = DEFAULT_CONFIGS) -> Recipe:
     path = Path(configs) / f"{name}.yaml"
     if not path.is_file():
         raise ConfigError(f"unknown recipe {name!r}: no {path}; recipes there: {', '.join(available(configs)) or 'none'}")
-    data: Any = load_yaml(path.read_text(encoding="utf-8"))
-    if not isinstance(data, dict) or not isinstance(data.get("model"), str):
+    data = read_config_file(path)  # its extends chain applied, a relative trunk resolved
+    if not isinstance(data.get("model"), str):
         raise ConfigError(f"recipe {str(path)!r} must be a mapping with a model: field")
     trunk = (data.get("model_kwargs") or {}).get("trunk")
     model = data["model"]
-    trunk = str(path.resolve().parent / trunk) if isinstance(trunk, str) else None
-    return Recipe(name, path, split_name(name, model), model, trunk)
+    return Recipe(name, path, split_name(name, model), model, trunk if isinstance(trunk, str) else None)
 
 
 def task_recipes(task: str, models: Sequence[str], configs: Path = DEFAULT_CONFIGS) -> list[Recipe]:
