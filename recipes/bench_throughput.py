@@ -43,6 +43,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run_recipes (trunk pre-training) and the machine record
 
 from recipes.run_recipes import CONFIGS, ensure_trunk  # noqa: E402
+from torchrl_elm.config_files import read_config_file  # noqa: E402
 from torchrl_elm.machine import machine_info  # noqa: E402
 
 BATCH = 1000
@@ -95,9 +96,7 @@ def run_loop(recipe: str, frames: int, num_envs: int | None, code: Path, *, laun
 
 
 def _warmup_frames(recipe: str, num_envs: int) -> int:
-    import yaml
-
-    config = yaml.safe_load((CONFIGS / f"{recipe}.yaml").read_text())
+    config = read_config_file(CONFIGS / f"{recipe}.yaml")
     frames = max(config.get("init_random_frames", 1000), config.get("encoder_fit_frames", 1000), 1)
     return -(-frames // num_envs) * num_envs
 

@@ -74,7 +74,7 @@ def plot(result: dict[str, Any], path: Path) -> None:
                  for p in result["points"]]
         mean = [s[0] for s in stats]
         ax.plot(x, mean, marker="o", label=recipe)
-        ax.fill_between(x, [m - s[1] for m, s in zip(mean, stats)], [m + s[1] for m, s in zip(mean, stats)],
+        ax.fill_between(x, [m - s[1] for m, s in zip(mean, stats, strict=True)], [m + s[1] for m, s in zip(mean, stats, strict=True)],
                         alpha=0.2, color=f"C{i}")
     ax.set(xlabel=result["knob"], ylabel="held-out success", ylim=(-0.05, 1.05))
     ax.legend()

@@ -42,6 +42,7 @@ from torchrl_elm.bench.plan import available, load_recipe  # noqa: E402
 from torchrl_elm.bench.processes import run_measured, train_command  # noqa: E402
 from torchrl_elm.bench.stats import mean_ci  # noqa: E402
 from torchrl_elm.bench.trunks import ensure_trunk as build_trunk  # noqa: E402
+from torchrl_elm.config_files import read_config_file  # noqa: E402
 from torchrl_elm.machine import cpu_model  # noqa: E402
 from torchrl_elm.recipes import RECIPES  # noqa: E402
 
@@ -153,10 +154,7 @@ def format_table(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
 
 
 def _frame_budget(name: str) -> int | None:
-    import yaml
-
-    data = yaml.safe_load((CONFIGS / f"{name}.yaml").read_text()) or {}
-    return data.get("frames")
+    return read_config_file(CONFIGS / f"{name}.yaml").get("frames")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,8 +23,8 @@ from torchrl_elm.bench.stats import mean_ci, median_iqr
 from torchrl_elm.bench.table import render_markdown, rows, speedup, table_lines
 from torchrl_elm.bench.trunks import ensure_trunk
 from torchrl_elm.cli import main
-from torchrl_elm.recipes import recipes
 from torchrl_elm.recipes import RECIPES as RECIPE_FOLDER
+from torchrl_elm.recipes import recipes
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 TINY = """\
