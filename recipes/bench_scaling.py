@@ -38,20 +38,20 @@ sys.path.insert(0, str(ROOT))
 
 from recipes.bench_throughput import BATCH, run_loop, synthetic_replay  # noqa: E402
 from recipes.run_recipes import CONFIGS  # noqa: E402
-from torchrl_elm.config_files import read_config_file  # noqa: E402
+from torchrl_elm.config import load_config  # noqa: E402
 from torchrl_elm.machine import machine_info  # noqa: E402
 
 
 # ---------------------------------------------------------------------------------- loop part
 def _batch_frames(recipe: str, share: int) -> int:
     """The recipe's ``frames_per_batch`` rounded up to a multiple of ``share``."""
-    per_batch = read_config_file(CONFIGS / f"{recipe}.yaml").get("frames_per_batch", 500)
+    per_batch = load_config(CONFIGS / f"{recipe}.yaml").frames_per_batch
     return -(-per_batch // share) * share
 
 
 def loop_cells(recipe: str, frames: int, collectors: list[int], ranks: list[int]) -> list[dict[str, Any]]:
     """One training run per collector count, then per rank count, at the same frames_per_batch."""
-    num_envs = read_config_file(CONFIGS / f"{recipe}.yaml").get("num_envs", 1)
+    num_envs = load_config(CONFIGS / f"{recipe}.yaml").num_envs
     per_batch = _batch_frames(recipe, num_envs * max(collectors) * max(ranks))
     cells = [("collectors", k, (), (f"collectors={k}",)) for k in collectors]
     cells += [("ranks", n, ("-m", "torch.distributed.run", "--standalone", f"--nproc-per-node={n}"), ())

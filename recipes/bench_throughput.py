@@ -43,7 +43,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # run_recipes (trunk pre-training) and the machine record
 
 from recipes.run_recipes import CONFIGS, ensure_trunk  # noqa: E402
-from torchrl_elm.config_files import read_config_file  # noqa: E402
+from torchrl_elm.config import load_config  # noqa: E402
+from torchrl_elm.learners import warmup_frames  # noqa: E402
 from torchrl_elm.machine import machine_info  # noqa: E402
 
 BATCH = 1000
@@ -96,9 +97,8 @@ def run_loop(recipe: str, frames: int, num_envs: int | None, code: Path, *, laun
 
 
 def _warmup_frames(recipe: str, num_envs: int) -> int:
-    config = read_config_file(CONFIGS / f"{recipe}.yaml")
-    frames = max(config.get("init_random_frames", 1000), config.get("encoder_fit_frames", 1000), 1)
-    return -(-frames // num_envs) * num_envs
+    """The run's warm-up frames, as the training loop counts them."""
+    return warmup_frames(load_config(CONFIGS / f"{recipe}.yaml", [f"num_envs={num_envs}"]))
 
 
 # --------------------------------------------------------------------------------- solve part

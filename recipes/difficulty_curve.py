@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,7 @@ from torchrl_elm.machine import machine_info  # noqa: E402
 
 
 def curve(recipes: list[str], knob: str, values: list[str], seeds: list[int], out: Path, *, jobs: int = 2,
-          overrides: list[str] = (), resume: bool = False) -> dict[str, Any]:
+          overrides: Sequence[str] = (), resume: bool = False) -> dict[str, Any]:
     """Benches ``recipes`` at every value of ``knob`` (after ``overrides``); the table rows of each value."""
     plan = [load_recipe(name) for name in recipes]
     points = []

@@ -42,7 +42,7 @@ from torchrl_elm.bench.plan import available, load_recipe  # noqa: E402
 from torchrl_elm.bench.processes import run_measured, train_command  # noqa: E402
 from torchrl_elm.bench.stats import mean_ci  # noqa: E402
 from torchrl_elm.bench.trunks import ensure_trunk as build_trunk  # noqa: E402
-from torchrl_elm.config_files import read_config_file  # noqa: E402
+from torchrl_elm.config import load_config  # noqa: E402
 from torchrl_elm.machine import cpu_model  # noqa: E402
 from torchrl_elm.recipes import RECIPES  # noqa: E402
 
@@ -153,8 +153,8 @@ def format_table(rows: list[dict[str, Any]], meta: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _frame_budget(name: str) -> int | None:
-    return read_config_file(CONFIGS / f"{name}.yaml").get("frames")
+def _frame_budget(name: str) -> int:
+    return load_config(CONFIGS / f"{name}.yaml").frames
 
 
 def main(argv: list[str] | None = None) -> int:
