@@ -39,6 +39,25 @@ def test_a_batched_evaluation_plays_the_episodes_of_single_envs(env_id, override
     assert batched.successes == one_by_one.successes
 
 
+def test_a_batched_evaluation_does_not_depend_on_the_evaluations_before_it():
+    # TorchRL's VecGymEnvTransform keeps the auto-reset observations of the envs that ended at
+    # an evaluation's last step and wrote them over the next reset's: the next evaluation's
+    # first observations came from the episodes after the seeded ones. (CartPole: episodes of
+    # different lengths, so that some envs end at the last step and others before it.)
+    cfg = load_config(env="CartPole-v1", model="elm")
+    env = make_env(cfg, seed=0)
+    agent = make_agent(cfg, env)
+    agent.encoder.fit_(env.rollout(50)[agent.obs_key])
+    seeds = final_eval_seeds(0, 5)
+    fresh, reused = [], []
+    eval_env = make_eval_env(cfg, seeds)
+    for draw in range(4):
+        agent.head.beta.normal_(generator=torch.Generator().manual_seed(draw))
+        fresh.append(evaluate(agent.greedy, make_eval_env(cfg, seeds), seeds=seeds).lengths)
+        reused.append(evaluate(agent.greedy, eval_env, seeds=seeds).lengths)
+    assert reused == fresh and len({tuple(lengths) for lengths in fresh}) > 1
+
+
 def test_a_batched_evaluation_needs_one_env_per_consecutive_seed():
     cfg = load_config(env="CartPole-v1", model="elm")
     agent = make_agent(cfg, make_env(cfg, seed=0))

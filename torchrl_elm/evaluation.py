@@ -8,7 +8,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import torch
 from tensordict.nn import TensorDictModuleBase
-from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
+from torchrl.envs import (
+    Compose,
+    EnvBase,
+    ExplorationType,
+    TransformedEnv,
+    VecGymEnvTransform,
+    set_exploration_type,
+)
 
 EVAL_SEED_OFFSET = 1_000_000
 """Evaluation seeds are ``EVAL_SEED_OFFSET + 1000 * train_seed + episode``: never a training seed."""
@@ -126,9 +133,26 @@ def _batched_episodes(policy: TensorDictModuleBase, env: EnvBase, seeds: list[in
     if seeds != list(range(seeds[0], seeds[0] + len(seeds))):
         raise ValueError(f"a batched evaluation needs consecutive seeds, got {seeds}")
     env.set_seed(seeds[0])
+    _forget_auto_resets(env)
     td = env.rollout(max_steps, policy, break_when_any_done=False, break_when_all_done=True,
                      auto_cast_to_device=True)
     done = td["next", "done"].reshape(len(seeds), -1)
     ends = done.to(torch.uint8).argmax(-1)  # the first done of each env (its last step if none)
     ends = torch.where(done.any(-1), ends, done.shape[-1] - 1)
     return [td[i, : int(end) + 1] for i, end in enumerate(ends)]
+
+
+def _forget_auto_resets(env: EnvBase) -> None:
+    """Makes the next reset of a Gymnasium vector env a fresh one.
+
+    TorchRL's ``VecGymEnvTransform`` keeps the done mask and the auto-reset observations of the
+    last step, and a later plain reset writes them over the reset's own observations: without
+    this, an evaluation's envs that ended at the last evaluation's final step would start from
+    the episodes after their seeded ones. The transform has no public way to forget them.
+    """
+    if not isinstance(env, TransformedEnv):
+        return
+    transforms = list(env.transform) if isinstance(env.transform, Compose) else [env.transform]
+    for transform in transforms:
+        if isinstance(transform, VecGymEnvTransform):
+            transform._memo.clear()
