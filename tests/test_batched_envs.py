@@ -79,3 +79,15 @@ def test_training_with_several_envs_counts_frames_over_all_of_them(tmp_path):
 def test_frames_per_batch_must_be_a_multiple_of_num_envs():
     with pytest.raises(ConfigError, match="frames_per_batch=500 must be a multiple of num_envs=3"):
         load_config(num_envs=3)
+
+
+def test_making_batched_envs_draws_nothing_from_the_runs_torch_rng():
+    # GymWrapper checks a vector env's specs with random actions until an episode ends (on a
+    # 5 x 5 maze, sometimes at once): drawn from the global stream, equal seeds gave unequal runs
+    cfg = load_config(env="torchrl_elm/Maze-v0", model="dqn", overrides=["env_kwargs.size=5", "image_size=16"])
+    for _ in range(3):
+        torch.manual_seed(0)
+        before = torch.get_rng_state()
+        make_env(cfg, seed=0, num_envs=4)
+        make_eval_env(cfg, final_eval_seeds(0, 4))
+        assert torch.equal(torch.get_rng_state(), before)

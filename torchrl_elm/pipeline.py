@@ -90,7 +90,11 @@ def _base_env(cfg: TrainConfig, num_envs: int = 1, *, evaluation: bool = False) 
         if num_envs > 1:
             vector = SyncVectorEnv([partial(_sub_env, cfg, evaluation)] * num_envs,
                                    autoreset_mode=AutoresetMode.SAME_STEP)
-            env = GymWrapper(vector)
+            # GymWrapper checks a vector env's specs with a random rollout of the still unseeded
+            # envs that stops at the first episode end: a number of torch draws that varies from
+            # process to process. Kept out of the run's stream, equal seeds give equal runs.
+            with torch.random.fork_rng(devices=[]):
+                env = GymWrapper(vector)
         else:
             gym_env, rendered = make_gym_env(cfg, evaluation=evaluation)
             # an env observed through its render() alone already holds the frame as its observation
