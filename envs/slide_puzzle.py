@@ -165,12 +165,17 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
       ``scramble_depth + 2`` (an upper bound on Q*).
 
     Difficulty knobs: ``rows``/``cols`` (2-4 each) and ``scramble_depth`` (the curriculum knob:
-    1..200 for boards of at most 9 cells, 1..16 for larger ones).
+    1..200 for boards of at most 9 cells, 1..16 for larger ones). ``min_scramble_depth`` makes
+    the walk's length a uniform draw from ``[min_scramble_depth, scramble_depth]`` each episode:
+    a start distribution to train on that also holds the near-solved boards the deep ones pass
+    through (evaluate without it: ``eval_env_kwargs`` in a run's config).
 
     Args:
         rows: board rows, in ``[2, 4]``.
         cols: board columns, in ``[2, 4]``.
-        scramble_depth: length of the scrambling random walk.
+        scramble_depth: length of the scrambling random walk (its longest, with ``min_scramble_depth``).
+        min_scramble_depth: shortest walk, in ``[1, scramble_depth]``; ``None``: every walk is
+            ``scramble_depth`` long.
         image_size: observation side in pixels.
         render_mode: ``None`` or ``"rgb_array"``.
         render_size: side of rendered frames (defaults to ``image_size``).
@@ -191,6 +196,7 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
         rows: int = 3,
         cols: int = 3,
         scramble_depth: int = 10,
+        min_scramble_depth: int | None = None,
         image_size: int = 64,
         render_mode: str | None = None,
         render_size: int | None = None,
@@ -203,6 +209,8 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
         self.exact = self.rows * self.cols <= EXACT_MAX_TILES
         max_depth = MAX_DEPTH_EXACT if self.exact else MAX_DEPTH_LIMITED
         self.scramble_depth = check_int("scramble_depth", scramble_depth, 1, max_depth)
+        self.min_scramble_depth = (self.scramble_depth if min_scramble_depth is None else
+                                   check_int("min_scramble_depth", min_scramble_depth, 1, self.scramble_depth))
         self._sprites = tile_sprites(self.rows, self.cols, self.image_size)
         th, tw = self._sprites.shape[1:3]
         self._top = (self.image_size - th * self.rows) // 2
@@ -225,7 +233,9 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
     def _draw_state(self, rng: np.random.Generator) -> PuzzleState:
         tiles, last = self._goal, None
         steps = 0
-        while steps < self.scramble_depth or tiles == self._goal:
+        depth = (self.scramble_depth if self.min_scramble_depth == self.scramble_depth
+                 else int(rng.integers(self.min_scramble_depth, self.scramble_depth + 1)))
+        while steps < depth or tiles == self._goal:
             blank = tiles.index(0)
             options = [
                 a

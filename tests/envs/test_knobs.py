@@ -123,6 +123,21 @@ def test_puzzle_scramble_depth_bounds_distance(depth):
         assert set(distances) == {1}
 
 
+def test_puzzle_min_scramble_depth_draws_every_depth_of_its_range():
+    ranged = make("torchrl_elm/SlidePuzzle-v0", scramble_depth=12, min_scramble_depth=1)
+    fixed = make("torchrl_elm/SlidePuzzle-v0", scramble_depth=12, min_scramble_depth=12)
+    default = make("torchrl_elm/SlidePuzzle-v0", scramble_depth=12)
+    distances = []
+    for seed in range(200):
+        ranged.reset(seed=seed)
+        distances.append(ranged.unwrapped.goal_distance())
+        fixed.reset(seed=seed)
+        default.reset(seed=seed)
+        assert fixed.unwrapped.get_state() == default.unwrapped.get_state()  # the range of one depth is the default walk
+    assert max(distances) <= 12 and np.mean(np.array(distances) <= 2) > 0.1  # plain depth 12 is rarely that close
+    assert {1, 2}.issubset(distances) and max(distances) >= 8
+
+
 def test_puzzle_tile_numbers_change_the_image():
     env = make("torchrl_elm/SlidePuzzle-v0", scramble_depth=1)
     obs, _ = env.reset(seed=0)
