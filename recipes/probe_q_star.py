@@ -55,7 +55,7 @@ def optimal_action_rate(encoder, head, obs, mask) -> float:
 
 
 def probe(cfg, train_states: int, test_states: int, seed: int) -> dict:
-    env = gymnasium.make(cfg.env, **cfg.env_kwargs).unwrapped
+    env = gymnasium.make(cfg.env, **cfg.env_kwargs_for(evaluation=True)).unwrapped  # the scored task
     train = env.sample_eval_set(train_states, seed=seed, gamma=cfg.gamma)
     test = env.sample_eval_set(test_states, seed=seed + 1, gamma=cfg.gamma)
     x_train, x_test = observations(train["observations"], cfg), observations(test["observations"], cfg)

@@ -102,7 +102,7 @@ def test_names_and_paths_resolve_apart(tmp_path, monkeypatch):
         config_file("nope")
 
 
-PROTOCOL = ("env", "env_kwargs", "frames", "image_size", "grayscale", "frame_stack", "gamma", "eval_first",
+PROTOCOL = ("env", "env_kwargs", "eval_env_kwargs", "frames", "image_size", "grayscale", "frame_stack", "gamma", "eval_first",
             "eval_interval", "eval_episodes", "stop_on_solve", "stop_streak", "threshold")
 
 

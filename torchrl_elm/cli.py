@@ -195,8 +195,10 @@ def _recipes(args: argparse.Namespace) -> int:
                           f"{', '.join(sorted({r.env for r in recipes() if args.tier in (None, r.tier)}))}")
     print(f"{'recipe':<34} {'env':<32} {'model':<6} {'tier':<7} {'frames':>7}  settings")
     for r in shown:
-        settings = "env defaults: trained by --env/--model alone" if r.is_default else \
-            ", ".join(f"{k}={v}" for k, v in r.env_kwargs.items())
+        settings = "scored at env defaults: trained by --env/--model alone" if r.is_default else \
+            ", ".join(f"{k}={v}" for k, v in r.scored_env_kwargs.items())
+        if r.env_kwargs and r.is_default:
+            settings += "; trains on " + ", ".join(f"{k}={v}" for k, v in r.env_kwargs.items())
         print(f"{r.name:<34} {r.env:<32} {r.model:<6} {r.tier:<7} {r.frames or '':>7}  {settings}")
     print(f"(files in {RECIPES}; train one with --config NAME)")
     return 0

@@ -37,6 +37,10 @@ class TrainConfig:
     """Gymnasium id (``module:EnvId`` works too); ids of this project's ``envs`` need no prefix."""
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     """Keyword arguments of ``gymnasium.make`` (difficulty knobs)."""
+    eval_env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Entries that replace ``env_kwargs``' in the envs a run is scored on (its evaluations, videos,
+    ``torchrl-elm eval``, Q* probes): train on a start distribution, score on the task
+    (:meth:`env_kwargs_for`)."""
     env_wrappers: list[Any] = field(default_factory=list)
     """Gymnasium wrappers applied in order to the made env: import paths (``module.path:Class`` or
     ``module.path.Class``, a ``gymnasium.Wrapper`` or a callable env -> env), or
@@ -196,6 +200,17 @@ class TrainConfig:
             return Path(self.out)
         name = re.sub(r"[^A-Za-z0-9_.-]+", "_", self.env.split(":")[-1].split("/")[-1])
         return Path("runs") / f"{name}-{self.model}-s{self.seed}"
+
+    def env_kwargs_for(self, *, evaluation: bool) -> dict[str, Any]:
+        """The ``gymnasium.make`` keyword arguments of the training envs, or of the envs evaluations score.
+
+        Examples:
+            >>> cfg = load_config(env="torchrl_elm/SlidePuzzle-v0", overrides=[
+            ...     "env_kwargs.min_scramble_depth=1", "eval_env_kwargs.min_scramble_depth=null"])
+            >>> cfg.env_kwargs_for(evaluation=False), cfg.env_kwargs_for(evaluation=True)
+            ({'min_scramble_depth': 1}, {'min_scramble_depth': None})
+        """
+        return {**self.env_kwargs, **self.eval_env_kwargs} if evaluation else dict(self.env_kwargs)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

@@ -97,8 +97,9 @@ def make_gym_env(cfg: TrainConfig, *, evaluation: bool = False) -> tuple[gymnasi
 
     Args:
         cfg: the run's configuration.
-        evaluation: build the env evaluations score: the Atari preset keeps the game's rewards
-            (training clips them to their sign), as TorchRL's DQN Atari example does.
+        evaluation: build the env evaluations score: ``eval_env_kwargs`` applied, and the Atari
+            preset keeps the game's rewards (training clips them to their sign), as TorchRL's DQN
+            Atari example does.
 
     Returns:
         The env, and whether its observation already *is* the rendered frame: ``from_pixels`` on
@@ -110,7 +111,7 @@ def make_gym_env(cfg: TrainConfig, *, evaluation: bool = False) -> tuple[gymnasi
             ``from_pixels``) an observation space TorchRL cannot convert.
     """
     check_atari_id(cfg)
-    kwargs = dict(cfg.env_kwargs)
+    kwargs = cfg.env_kwargs_for(evaluation=evaluation)
     if cfg.from_pixels:
         kwargs.setdefault("render_mode", "rgb_array")
     if cfg.preset == "atari" and is_ale_id(cfg.env):

@@ -58,7 +58,7 @@ def env_reward_threshold(env_id: str) -> float | None:
 
 
 @contextmanager
-def _env_errors(cfg: TrainConfig) -> Iterator[None]:
+def _env_errors(cfg: TrainConfig, *, evaluation: bool = False) -> Iterator[None]:
     """Turns Gymnasium's rejection of the env id or its kwargs into a ConfigError naming them."""
     try:
         yield
@@ -69,6 +69,9 @@ def _env_errors(cfg: TrainConfig) -> Iterator[None]:
     except gymnasium.error.Error as err:
         raise ConfigError(f"unknown or unusable env id {cfg.env!r}: {err}") from err
     except TypeError as err:
+        if evaluation and cfg.eval_env_kwargs:
+            raise ConfigError(f"bad eval_env_kwargs {cfg.eval_env_kwargs!r} for {cfg.env!r} (its evaluation envs are "
+                              f"made with {cfg.env_kwargs_for(evaluation=True)!r}): {err}") from err
         raise ConfigError(f"bad env_kwargs {cfg.env_kwargs!r} for {cfg.env!r}: {err}") from err
 
 
@@ -86,7 +89,7 @@ def _base_env(cfg: TrainConfig, num_envs: int = 1, *, evaluation: bool = False) 
     if num_envs > 1 and cfg.from_pixels:
         return SerialEnv(num_envs, partial(_base_env, cfg, evaluation=evaluation))
     probe = _probe(cfg)
-    with _env_errors(cfg):
+    with _env_errors(cfg, evaluation=evaluation):
         if num_envs > 1:
             vector = SyncVectorEnv([partial(_sub_env, cfg, evaluation)] * num_envs,
                                    autoreset_mode=AutoresetMode.SAME_STEP)

@@ -41,12 +41,12 @@ def record_episode(cfg: TrainConfig, agent: ELMAgent | DQNAgent, seed: int) -> l
     """
     env = None
     try:
-        env = make_env(cfg, seed=seed)
+        env = make_env(cfg, seed=seed, evaluation=True)
         if len(env.observation_spec[agent.obs_key].shape) == 3:  # an image: record what the agent sees
             key = agent.obs_key
         else:
             env.close()
-            env = make_env(dataclasses.replace(cfg, from_pixels=True, obs_key=agent.obs_key), seed=seed)
+            env = make_env(dataclasses.replace(cfg, from_pixels=True, obs_key=agent.obs_key), seed=seed, evaluation=True)
             key = "pixels"
         return evaluate(agent.greedy, env, seeds=[seed], obs_key=key, record_first=True).frames
     except Exception as err:  # any env that cannot render, for any reason: no video

@@ -125,7 +125,7 @@ def probe_checkpoint(run_dir: str | Path, *, calls: int = LATENCY_CALLS, states:
     try:
         td = env.reset().select(agent.obs_key)
         out: dict[str, Any] = decision_latency(agent.greedy, td, calls)
-        oracle = gymnasium.make(cfg.env, **cfg.env_kwargs).unwrapped
+        oracle = gymnasium.make(cfg.env, **cfg.env_kwargs_for(evaluation=True)).unwrapped  # the scored task
         try:
             if hasattr(oracle, "sample_eval_set") and not cfg.from_pixels:
                 out |= oracle_scores(agent, env, oracle, cfg.gamma, states=states)

@@ -2,8 +2,9 @@
 
 A recipe is ``torchrl_elm/recipes/<task>_<model>.yaml``. Names resolve wherever the package is
 installed (``torchrl-elm train --config maze_helm``, ``Agent("maze_helm")``), and
-``torchrl-elm recipes`` lists them. A recipe whose env is at its own default settings (no
-``env_kwargs``) is **the recipe of its (env, model) pair**: ``torchrl-elm train --env E --model M``
+``torchrl-elm recipes`` lists them. A recipe scored on its env at the env's own default settings
+(no ``env_kwargs``, or training-only ones that ``eval_env_kwargs`` sets back to the defaults for
+its evaluations) is **the recipe of its (env, model) pair**: ``torchrl-elm train --env E --model M``
 without ``--config`` trains it (:func:`default_recipe`). Recipes that make their env easier
 (sorting by colour, fixed targets) must be asked for by name.
 
@@ -30,10 +31,14 @@ Examples:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import inspect
+from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 from typing import Any
+
+import gymnasium
+from gymnasium.envs.registration import load_env_creator
 
 from torchrl_elm.config_files import read_config_file
 from torchrl_elm.errors import ConfigError
@@ -60,6 +65,7 @@ class RecipeInfo:
         env_kwargs: its difficulty knobs (empty: the env's own defaults).
         frames: its frame budget.
         tags: its ``tags`` field (``hard`` marks tier "hard").
+        eval_env_kwargs: what its evaluations change of ``env_kwargs``.
     """
 
     name: str
@@ -68,11 +74,17 @@ class RecipeInfo:
     env_kwargs: dict[str, Any]
     frames: int | None
     tags: tuple[str, ...] = ()
+    eval_env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def scored_env_kwargs(self) -> dict[str, Any]:
+        """The env settings its evaluations score (``env_kwargs`` updated by ``eval_env_kwargs``)."""
+        return {**self.env_kwargs, **self.eval_env_kwargs}
 
     @property
     def is_default(self) -> bool:
-        """Trained by ``--env ENV --model MODEL`` without ``--config`` (the env at its defaults)."""
-        return not self.env_kwargs
+        """Trained by ``--env ENV --model MODEL`` without ``--config``: scored on the env at its defaults."""
+        return at_env_defaults(self.env, self.scored_env_kwargs)
 
     @property
     def tier(self) -> str:
@@ -116,7 +128,7 @@ def recipes() -> tuple[RecipeInfo, ...]:
         data = read_config_file(path)
         found.append(RecipeInfo(path.stem, str(data.get("env", "torchrl_elm/Maze-v0")), str(data.get("model", "helm")),
                                 dict(data.get("env_kwargs") or {}), data.get("frames"),
-                                tuple(data.get("tags") or ())))
+                                tuple(data.get("tags") or ()), dict(data.get("eval_env_kwargs") or {})))
     return tuple(found)
 
 
@@ -126,3 +138,25 @@ def default_recipe(env: str, model: str) -> str | None:
     if len(matches) > 1:  # a shipped-recipe invariant, checked by the tests
         raise RuntimeError(f"recipes {matches} all claim ({env}, {model})")
     return matches[0] if matches else None
+
+
+def at_env_defaults(env: str, kwargs: dict[str, Any]) -> bool:
+    """Whether ``gymnasium.make(env, **kwargs)`` gives the env at its own defaults (its registration's
+    kwargs, then its constructor's defaults).
+
+    Examples:
+        >>> at_env_defaults("torchrl_elm/SlidePuzzle-v0", {"scramble_depth": 10, "min_scramble_depth": None})
+        True
+        >>> at_env_defaults("torchrl_elm/SlidePuzzle-v0", {"scramble_depth": 6})
+        False
+    """
+    if not kwargs:
+        return True
+    if env.startswith("torchrl_elm/"):
+        import envs  # noqa: F401  (registers the project's ids)
+    spec = gymnasium.spec(env)
+    creator = load_env_creator(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
+    defaults = {name: p.default for name, p in inspect.signature(creator).parameters.items()
+                if p.default is not inspect.Parameter.empty}
+    defaults.update(spec.kwargs)
+    return all(name in defaults and defaults[name] == value for name, value in kwargs.items())
