@@ -1,6 +1,6 @@
 # DQN baseline of tier "default" slide_puzzle_depth10: slide_puzzle_dqn (the maze sweep's pick)
 # on the same start curriculum, evaluation setting, budget and protocol as slide_puzzle_depth10_helm.
 extends: slide_puzzle_dqn
-env_kwargs: {min_scramble_depth: 6}
+env_kwargs: {min_scramble_depth: 1}
 eval_env_kwargs: {min_scramble_depth: null}
 frames: 40000
