@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import random
 
 import pytest
 import torch
@@ -39,8 +40,8 @@ def _write(kind: str, path, good) -> None:
         path.write_bytes(data[: len(data) // 2])
     elif kind == "one_byte_short":
         path.write_bytes(data[:-1])
-    elif kind == "random_bytes":
-        path.write_bytes(os.urandom(4096))
+    elif kind == "random_bytes":  # seeded: about 1 in 10 random inputs read as a corrupt zip or pickle instead
+        path.write_bytes(random.Random(0).randbytes(4096))
     elif kind == "text":
         path.write_text("this is not a checkpoint\n")
     elif kind == "a_list":
@@ -84,6 +85,18 @@ def test_eval_of_a_bad_checkpoint_is_one_line_exit_2(kind, message, good_checkpo
     assert not (tmp_path / "checkpoint.pt.pwned").exists()
 
 
+def test_any_random_bytes_are_a_checkpoint_error_naming_the_file(tmp_path):
+    path = tmp_path / "checkpoint.pt"
+    messages = set()
+    for seed in range(100):
+        path.write_bytes(random.Random(seed).randbytes(4096))
+        with pytest.raises(CheckpointError) as info:
+            load_checkpoint(path)
+        assert str(path) in str(info.value)
+        messages.add(str(info.value).split("' ", 1)[1].split(" (")[0])
+    assert messages == {"is not a torchrl_elm checkpoint", "is truncated or corrupt, not a readable checkpoint"}
+
+
 def test_load_checkpoint_raises_a_value_error_subclass(tmp_path):
     (tmp_path / "x.pt").write_bytes(b"\x80\x04")
     with pytest.raises(CheckpointError) as info:
@@ -104,7 +117,7 @@ def test_eval_with_zero_episodes(good_checkpoint, capsys):
 
 
 @pytest.mark.parametrize("content, message", [
-    (os.urandom(2048), "is not a ConvTrunk weights file (not a readable torch.save file of tensors"),
+    (random.Random(1).randbytes(2048), "is not a ConvTrunk weights file (not a readable torch.save file of tensors"),
     (b"", "is not a ConvTrunk weights file"),
     (None, "is not a ConvTrunk weights file (it holds a list, not a state_dict)"),
 ])
