@@ -15,6 +15,7 @@ import torch
 import yaml
 
 from torchrl_elm.config_files import read_config_file, yaml_problem
+from torchrl_elm.env_specs import scored_env_kwargs
 from torchrl_elm.errors import ConfigError
 from torchrl_elm.models import MODELS
 from torchrl_elm.safe_yaml import load_yaml
@@ -210,7 +211,7 @@ class TrainConfig:
             >>> cfg.env_kwargs_for(evaluation=False), cfg.env_kwargs_for(evaluation=True)
             ({'min_scramble_depth': 1}, {'min_scramble_depth': None})
         """
-        return {**self.env_kwargs, **self.eval_env_kwargs} if evaluation else dict(self.env_kwargs)
+        return scored_env_kwargs(self.env_kwargs, self.eval_env_kwargs) if evaluation else dict(self.env_kwargs)
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)

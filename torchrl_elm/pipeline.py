@@ -36,25 +36,12 @@ from torchrl_elm.action_product import ProductActionDiscretizer, joint_action_co
 from torchrl_elm.atari import END_OF_LIFE
 from torchrl_elm.config import ConfigError, TrainConfig
 from torchrl_elm.distributed import is_distributed
+from torchrl_elm.env_specs import import_project_envs
 from torchrl_elm.env_wrappers import make_gym_env
 from torchrl_elm.models import MODELS
 from torchrl_elm.modules import FeatureModule, LstsqHead, QNetwork, Standardized
 from torchrl_elm.objectives import LstsqQLoss
 from torchrl_elm.transforms import Resize
-
-
-def _import_project_envs(env_id: str) -> None:
-    if env_id.startswith("torchrl_elm/") or env_id.startswith("envs:"):
-        import envs  # noqa: F401  (registers the project's ids)
-
-
-def env_reward_threshold(env_id: str) -> float | None:
-    """The ``reward_threshold`` of a registered Gymnasium id, or None."""
-    _import_project_envs(env_id)
-    try:
-        return gymnasium.spec(env_id.split(":", 1)[-1] if env_id.startswith("envs:") else env_id).reward_threshold
-    except gymnasium.error.Error:
-        return None
 
 
 @contextmanager
@@ -85,7 +72,7 @@ def _base_env(cfg: TrainConfig, num_envs: int = 1, *, evaluation: bool = False) 
     key a single ``GymEnv`` gives it (``pixels``). Envs observed through ``from_pixels`` are
     batched with TorchRL's ``SerialEnv`` instead.
     """
-    _import_project_envs(cfg.env)
+    import_project_envs(cfg.env)
     if num_envs > 1 and cfg.from_pixels:
         return SerialEnv(num_envs, partial(_base_env, cfg, evaluation=evaluation))
     probe = _probe(cfg)

@@ -39,13 +39,14 @@ from torchrl_elm.collectors import make_collector, sync_workers
 from torchrl_elm.config import TrainConfig
 from torchrl_elm.distributed import any_rank, broadcast_object, rank0, world_size
 from torchrl_elm.divergence import Diverged
+from torchrl_elm.env_specs import env_reward_threshold
 from torchrl_elm.episodes import finished_episodes
 from torchrl_elm.errors import CollectiveFailed, TrainingFailed, TrainingInterrupted, one_line
 from torchrl_elm.eval_schedule import EvalSchedule
 from torchrl_elm.evaluation import EvalResult, eval_seeds, evaluate, final_eval_seeds
 from torchrl_elm.learners import Learner, warmup_frames
 from torchrl_elm.loggers import log_final_metrics, log_metrics, log_video, takes_video
-from torchrl_elm.pipeline import DQNAgent, ELMAgent, env_reward_threshold, make_eval_env
+from torchrl_elm.pipeline import DQNAgent, ELMAgent, make_eval_env
 from torchrl_elm.recording import record_episode
 from torchrl_elm.resume_state import (
     collector_state,

@@ -31,16 +31,13 @@ Examples:
 
 from __future__ import annotations
 
-import inspect
 from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 from typing import Any
 
-import gymnasium
-from gymnasium.envs.registration import load_env_creator
-
 from torchrl_elm.config_files import read_config_file
+from torchrl_elm.env_specs import at_env_defaults, scored_env_kwargs
 from torchrl_elm.errors import ConfigError
 
 RECIPES = Path(__file__).resolve().parent
@@ -79,7 +76,7 @@ class RecipeInfo:
     @property
     def scored_env_kwargs(self) -> dict[str, Any]:
         """The env settings its evaluations score (``env_kwargs`` updated by ``eval_env_kwargs``)."""
-        return {**self.env_kwargs, **self.eval_env_kwargs}
+        return scored_env_kwargs(self.env_kwargs, self.eval_env_kwargs)
 
     @property
     def is_default(self) -> bool:
@@ -139,24 +136,3 @@ def default_recipe(env: str, model: str) -> str | None:
         raise RuntimeError(f"recipes {matches} all claim ({env}, {model})")
     return matches[0] if matches else None
 
-
-def at_env_defaults(env: str, kwargs: dict[str, Any]) -> bool:
-    """Whether ``gymnasium.make(env, **kwargs)`` gives the env at its own defaults (its registration's
-    kwargs, then its constructor's defaults).
-
-    Examples:
-        >>> at_env_defaults("torchrl_elm/SlidePuzzle-v0", {"scramble_depth": 10, "min_scramble_depth": None})
-        True
-        >>> at_env_defaults("torchrl_elm/SlidePuzzle-v0", {"scramble_depth": 6})
-        False
-    """
-    if not kwargs:
-        return True
-    if env.startswith("torchrl_elm/"):
-        import envs  # noqa: F401  (registers the project's ids)
-    spec = gymnasium.spec(env)
-    creator = load_env_creator(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
-    defaults = {name: p.default for name, p in inspect.signature(creator).parameters.items()
-                if p.default is not inspect.Parameter.empty}
-    defaults.update(spec.kwargs)
-    return all(name in defaults and defaults[name] == value for name, value in kwargs.items())
