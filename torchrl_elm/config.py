@@ -84,6 +84,10 @@ class TrainConfig:
     """Discount factor (0 for bandit-like tasks)."""
     double_dqn: bool = False
     """Double-Q targets."""
+    n_steps: int = 1
+    """n-step returns: each stored transition sums the next ``n_steps`` rewards and bootstraps
+    from the state ``n_steps`` on (fewer where the episode or the batch ends), for every model
+    (TorchRL's ``MultiStep``, :mod:`torchrl_elm.n_step`). 1: one-step TD targets."""
     loss_mode: Literal["fitted_q", "online"] = "fitted_q"
     """Fitted-Q over the replay at every solve, or online with decayed statistics."""
     bellman_iterations: int = 10
@@ -279,7 +283,7 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"model must be one of {list(MODELS)}, got {cfg.model!r}{hint}")
     positive = ("image_size", "frame_stack", "frames", "frames_per_batch", "num_envs", "collectors",
                 "buffer_size", "eps_frames", "eval_interval", "eval_episodes", "bellman_iterations", "stop_streak",
-                "batch_size", "updates_per_batch", "target_update_interval")
+                "batch_size", "updates_per_batch", "target_update_interval", "n_steps")
     for name in positive:
         if getattr(cfg, name) < 1:
             raise ConfigError(f"{name} must be >= 1, got {getattr(cfg, name)!r}")
@@ -308,6 +312,12 @@ def validate(cfg: TrainConfig) -> None:
         what = f"num_envs={cfg.num_envs}" if cfg.collectors == 1 else f"num_envs × collectors = {share}"
         raise ConfigError(f"frames_per_batch={cfg.frames_per_batch} must be a multiple of {what} "
                           "(every env steps the same number of times per batch)")
+    steps_per_batch = cfg.frames_per_batch // share
+    if cfg.n_steps > steps_per_batch:
+        raise ConfigError(f"n_steps={cfg.n_steps} must be <= the steps each env takes per batch "
+                          f"(frames_per_batch / {share} = {steps_per_batch}): a window ends with its batch")
+    if cfg.n_steps > 1 and cfg.gamma == 0:
+        raise ConfigError(f"n_steps={cfg.n_steps} needs gamma > 0 (gamma 0 bootstraps nothing to look ahead for)")
     if cfg.bellman_tol is not None and not 0 < cfg.bellman_tol < 1:
         raise ConfigError(f"bellman_tol must be in (0, 1), got {cfg.bellman_tol!r}")
     if cfg.eval_first is not None and cfg.eval_first < 1:

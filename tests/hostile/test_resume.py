@@ -25,6 +25,8 @@ SCENARIOS = {
     "cartpole, online solves on samples of a wrapped ring buffer": (
         "CartPole-v1", "elm", ["loss_mode=online", "solve_sample_size=16", "buffer_size=60"]),
     "cartpole, 3 stacked frames": ("CartPole-v1", "elm", ["frame_stack=3", "eps_frames=100"]),
+    "maze, 3-step returns on 2 envs stepped together": ("torchrl_elm/Maze-v0", "elm",
+                                                       [*MAZE, "num_envs=2", "n_steps=3"]),
     "cartpole, DQN: Adam's moments and the hard target updater's count": (
         "CartPole-v1", "dqn", ["batch_size=16", "updates_per_batch=3", "target_update_interval=4",
                                "model_kwargs.hidden=[16]"]),

@@ -18,6 +18,7 @@ from torchrl_elm.divergence import Diverged, numerical_failure
 from torchrl_elm.errors import CollectiveFailed, NumericalFailure, one_line
 from torchrl_elm.gram_replay import GramTrackedReplay
 from torchrl_elm.learners.saved_agent import SavedAgent
+from torchrl_elm.n_step import NStepReturns
 from torchrl_elm.pipeline import ELMAgent, make_agent
 from torchrl_elm.replay_storage import make_storage
 
@@ -52,6 +53,7 @@ class ClosedFormLearner(SavedAgent):
     def __init__(self, cfg: TrainConfig, env: EnvBase) -> None:
         self.cfg = cfg
         self.agent: ELMAgent = make_agent(cfg, env)
+        self.n_step = NStepReturns(gamma=cfg.gamma, n_steps=cfg.n_steps)
         self.tracked = cfg.loss_mode == "fitted_q" and cfg.solve_sample_size is None
         share = dataclasses.replace(cfg, buffer_size=-(-cfg.buffer_size // world_size()))  # this rank's
         if self.tracked:
@@ -78,15 +80,16 @@ class ClosedFormLearner(SavedAgent):
         return self.store(batch)
 
     def store(self, batch: TensorDictBase) -> TensorDictBase:
-        """Encodes ``batch`` (``(num_envs, T)`` or ``(T,)``) once and adds it, flat, to the replay."""
+        """Encodes ``batch`` (``(num_envs, T)`` or ``(T,)``) once and adds it, flat, to the replay
+        (as n-step transitions with ``n_steps`` > 1); returns the one-step transitions, flat."""
         agent = self.agent
-        agent.loss.cache_features_(batch)
-        flat = batch.exclude(agent.obs_key, ("next", agent.obs_key)).reshape(-1)
+        agent.loss.cache_features_(batch)  # on the one-step batch, where s′ of step t is s of t + 1
+        features = batch.exclude(agent.obs_key, ("next", agent.obs_key))
         try:
-            self._store.extend(flat)
+            self._store.extend(self.n_step(features).reshape(-1))
         except ValueError as err:  # non-finite features: the encoder overflowed on these observations
             raise Diverged(f"the new transitions' features are not usable ({one_line(err)})") from err
-        return flat
+        return features.reshape(-1)
 
     def update(self) -> dict[str, float]:
         """One solve (fitted-Q rounds over the replay); its metrics."""

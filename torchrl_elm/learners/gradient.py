@@ -16,6 +16,7 @@ from torchrl_elm.config import TrainConfig
 from torchrl_elm.divergence import Diverged
 from torchrl_elm.errors import NumericalFailure
 from torchrl_elm.learners.saved_agent import SavedAgent
+from torchrl_elm.n_step import NStepReturns
 from torchrl_elm.pipeline import DQNAgent, make_agent
 from torchrl_elm.replay_storage import make_storage
 
@@ -53,6 +54,7 @@ class GradientLearner(SavedAgent):
             # HardUpdate copies on the step after ``value_network_update_interval`` steps without a copy
             self.target = HardUpdate(loss, value_network_update_interval=cfg.target_update_interval - 1)
         self.buffer = TensorDictReplayBuffer(storage=make_storage(cfg), batch_size=cfg.batch_size)
+        self.n_step = NStepReturns(gamma=cfg.gamma, n_steps=cfg.n_steps)
         self.steps = 0
 
     def timed_modules(self) -> dict[str, nn.Module]:
@@ -63,9 +65,9 @@ class GradientLearner(SavedAgent):
         return self.store(batch)
 
     def store(self, batch: TensorDictBase) -> TensorDictBase:
-        flat = batch.reshape(-1)
-        self.buffer.extend(flat)
-        return flat
+        """Adds ``batch`` (as n-step transitions with ``n_steps`` > 1) to the replay; returns it flat."""
+        self.buffer.extend(self.n_step(batch).reshape(-1))
+        return batch.reshape(-1)
 
     def update(self) -> dict[str, float]:
         """``updates_per_batch`` gradient steps; the mean loss, the last sample's TD error and its mean max Q."""
