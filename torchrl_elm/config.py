@@ -84,6 +84,9 @@ class TrainConfig:
     """Discount factor (0 for bandit-like tasks)."""
     double_dqn: bool = False
     """Double-Q targets."""
+    advantage_learning: float = 0.0
+    """α in [0, 1) of advantage learning for the ELM models: each fitted-Q target loses
+    α·(max_b Q(s, b) − Q(s, a)), widening the action gap (Bellemare et al. 2016). 0: Q-learning."""
     n_steps: int = 1
     """n-step returns: each stored transition sums the next ``n_steps`` rewards and bootstraps
     from the state ``n_steps`` on (fewer where the episode or the batch ends), for every model
@@ -296,6 +299,8 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"ridge must be > 0, got {cfg.ridge!r}")
     if not 0 <= cfg.gamma <= 1:
         raise ConfigError(f"gamma must be in [0, 1], got {cfg.gamma!r}")
+    if not 0 <= cfg.advantage_learning < 1:
+        raise ConfigError(f"advantage_learning must be in [0, 1), got {cfg.advantage_learning!r}")
     if not 0 < cfg.decay <= 1:
         raise ConfigError(f"decay must be in (0, 1], got {cfg.decay!r}")
     for name in ("eps_start", "eps_end"):

@@ -270,6 +270,7 @@ def make_agent(cfg: TrainConfig, env: EnvBase) -> ELMAgent | DQNAgent:
         actor,
         gamma=cfg.gamma,
         double_dqn=cfg.double_dqn,
+        advantage_learning=cfg.advantage_learning,
         mode=cfg.loss_mode,
         bellman_iterations=cfg.bellman_iterations,
         bellman_tol=cfg.bellman_tol,

@@ -193,6 +193,19 @@ def test_solved_head_reaches_q_star_on_a_chain(mode):
     torch.testing.assert_close(q, q_star, atol=1e-3, rtol=0)
 
 
+@pytest.mark.parametrize("alpha", [0.5, 0.8])
+def test_advantage_learning_keeps_the_values_of_best_actions_and_widens_every_gap(alpha):
+    """Its fixed point: Q(s, a) = V*(s) − (V*(s) − Q*(s, a)) / (1 − α) — the gaps grow by 1 / (1 − α)."""
+    data, q_star, states = chain_mdp()
+    identity = TensorDictModule(nn.Identity(), in_keys=["observation"], out_keys=["hidden"])
+    head = LstsqHead(in_features=5, out_features=2, per_output=True, bias=False, ridge=1e-8)
+    loss = LstsqQLoss(QValueActor(TensorDictSequential(identity, head), spec=OneHot(2)), gamma=0.9,
+                      advantage_learning=alpha, bellman_iterations=300)
+    loss.solve_(data)
+    v_star = q_star.max(-1, keepdim=True).values
+    torch.testing.assert_close(head.predict(states), v_star - (v_star - q_star) / (1 - alpha), atol=1e-3, rtol=0)
+
+
 def test_bad_arguments_and_data():
     with pytest.raises(ValueError, match="exactly one LstsqHead"):
         LstsqQLoss(QValueActor(nn.Linear(4, 2), spec=OneHot(2)))
@@ -201,7 +214,8 @@ def test_bad_arguments_and_data():
         LstsqQLoss(QValueActor(TensorDictSequential(
             TensorDictModule(nn.Identity(), in_keys=["observation"], out_keys=["hidden"]), shared), spec=OneHot(2)))
     for kwargs, match in [({"mode": "batch"}, "mode must be"), ({"gamma": 1.5}, "gamma must be"),
-                          ({"decay": 0.0}, "decay must be"), ({"bellman_iterations": 0}, "bellman_iterations")]:
+                          ({"decay": 0.0}, "decay must be"), ({"bellman_iterations": 0}, "bellman_iterations"),
+                          ({"advantage_learning": 1.0}, r"advantage_learning must be in \[0, 1\)")]:
         with pytest.raises(ValueError, match=match):
             LstsqQLoss(make_actor(), **kwargs)
     loss = LstsqQLoss(make_actor())

@@ -86,6 +86,11 @@ class LstsqQLoss(LossModule):
             a ``per_output`` :class:`LstsqHead`.
         gamma: discount of the default TD(0) estimator (0 for bandit-like tasks).
         double_dqn: double-Q targets.
+        advantage_learning: α of Baird's advantage learning (Bellemare et al. 2016, "Increasing
+            the action gap"), in ``[0, 1)``: each target becomes
+            ``y − α·(max_b Q_target(s, b) − Q_target(s, a))``, which widens the gap between the
+            best action and the others while keeping the greedy policy of the fixed point
+            optimal, so smaller errors of the fitted Q reorder fewer actions. 0: plain Q-learning.
         mode: ``"fitted_q"`` or ``"online"``.
         bellman_iterations: fitted-Q rounds per :meth:`solve_` (``"fitted_q"`` only).
         bellman_tol: stop a solve's rounds early once one moves β by less than this fraction
@@ -156,6 +161,7 @@ class LstsqQLoss(LossModule):
         *,
         gamma: float = 0.99,
         double_dqn: bool = False,
+        advantage_learning: float = 0.0,
         mode: LstsqMode = "fitted_q",
         bellman_iterations: int = 5,
         bellman_tol: float | None = None,
@@ -190,6 +196,9 @@ class LstsqQLoss(LossModule):
         self.head = _find_head(self.value_network)
         self.gamma = float(gamma)
         self.double_dqn = bool(double_dqn)
+        if not 0.0 <= advantage_learning < 1.0:
+            raise ValueError(f"advantage_learning must be in [0, 1), got {advantage_learning!r}")
+        self.advantage_learning = float(advantage_learning)
         self.mode = mode
         self.bellman_iterations = bellman_iterations
         if bellman_tol is not None and not (isinstance(bellman_tol, (int, float)) and 0 < bellman_tol < 1):
@@ -355,8 +364,12 @@ class LstsqQLoss(LossModule):
             next_value = q_next.max(-1, keepdim=True).values
         transition = chunk.transition.clone(False)
         reward = transition.get(("next", self.tensor_keys.reward))
-        target = self.value_estimator.value_estimate(transition, next_value=next_value.to(reward.dtype))
-        return target.reshape(-1)
+        target = self.value_estimator.value_estimate(transition, next_value=next_value.to(reward.dtype)).reshape(-1)
+        if self.advantage_learning:
+            q_now = self.head.predict(chunk.features, beta=self.target_beta)
+            gap = q_now.max(-1).values - q_now.gather(-1, chunk.action[:, None])[:, 0]
+            target = target - self.advantage_learning * gap.to(target.dtype)
+        return target
 
     # ------------------------------------------------------------------ loss and solve
     def _metrics(self, chunks: list[_Chunk]) -> TensorDict:
