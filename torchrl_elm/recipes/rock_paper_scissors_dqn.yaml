@@ -1,12 +1,13 @@
 # DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
 # settings, image size and evaluation protocol as this task's ELM recipes.
-# Tuned: the pick of the object-sorting sweep (the other recognition task; no sweep of its own
-# yet), recipes/results/dqn_sweep/object_sorting.md.
+# Tuned: the pick of its own sweep (lr x updates per batch x network, 3 seeds), median 6.0 s to
+# the threshold against 9.2 s for the object-sorting pick it held before;
+# recipes/results/dqn_sweep/rock_paper_scissors.md.
 env: torchrl_elm/RockPaperScissors-v0
 env_kwargs: {}  # the env's defaults: a uniform opponent, its current gesture shown
 image_size: 32
 model: dqn
-model_kwargs: {channels: [32, 64], kernel_sizes: [5, 3], strides: [2, 2], hidden: [256]}
+model_kwargs: {channels: [16, 32], kernel_sizes: [5, 3], strides: [2, 2], hidden: [128]}
 double_dqn: true
 lr: 0.001
 batch_size: 64
