@@ -1,13 +1,15 @@
 # DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
 # settings, image size and evaluation protocol as this task's ELM recipes.
-# Not swept: the configured DQN of BENCHMARKS.md (Adam 5e-4, 50 updates per 200 frames).
+# Tuned: the pick of its own sweep (lr x updates per batch x network, 3 seeds), median 38.9 s to
+# the threshold against 69.0 s for the configured DQN of BENCHMARKS.md it held before (Adam 5e-4,
+# the default network); recipes/results/dqn_sweep/target_reach.md.
 env: torchrl_elm/TargetReach-v0
 env_kwargs: {links: 2, joint_steps: 8, success_radius: 0.25, num_targets: 4, max_episode_steps: 20}
 image_size: 32
 model: dqn
-model_kwargs: {channels: [32, 64], kernel_sizes: [5, 3], strides: [2, 2], hidden: [256]}
+model_kwargs: {channels: [16, 32], kernel_sizes: [5, 3], strides: [2, 2], hidden: [128]}
 double_dqn: true
-lr: 0.0005
+lr: 0.001
 batch_size: 64
 frames_per_batch: 200
 num_envs: 1  # as this task's ELM recipes: batched collection costs no frames
