@@ -40,3 +40,18 @@ def test_a_run_with_eval_env_kwargs_records_them_and_finishes(tmp_path):
     written = load_config(tmp_path / "run" / "config.yaml")
     assert written.eval_env_kwargs == {"min_scramble_depth": None} and written.env_kwargs == {"min_scramble_depth": 1}
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["eval_episodes"] == 2
+
+
+def test_eval_scores_a_checkpoint_on_another_setting_of_its_env(tmp_path, capsys):
+    from torchrl_elm.agent_io import evaluate_checkpoint
+    from torchrl_elm.cli import main
+
+    train(load_config(env="torchrl_elm/SlidePuzzle-v0", model="elm", out=str(tmp_path / "run"),
+                      overrides=[*CURRICULUM, *TINY]))
+    own = evaluate_checkpoint(tmp_path / "run", episodes=4)
+    assert own["env_kwargs"] == {"min_scramble_depth": None}
+    assert main(["eval", "--checkpoint", str(tmp_path / "run"), "--episodes", "4",
+                 "--env-kwarg", "scramble_depth=1", "--env-kwarg", "max_episode_steps=3"]) == 0
+    one_move = json.loads(capsys.readouterr().out)
+    assert one_move["env_kwargs"] == {"min_scramble_depth": None, "scramble_depth": 1, "max_episode_steps": 3}
+    assert one_move["episode_length"] <= 3 < own["episode_length"]  # the envs were made with them

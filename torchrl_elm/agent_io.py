@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from torchrl_elm.checkpoint import load_checkpoint
-from torchrl_elm.config import ConfigError, TrainConfig
+from torchrl_elm.config import ConfigError, TrainConfig, load_config
 from torchrl_elm.errors import CheckpointError
 from torchrl_elm.evaluation import evaluate, final_eval_seeds
 from torchrl_elm.learners.saved_agent import load_agent_state
@@ -40,17 +41,27 @@ def load_agent(path: str | Path) -> tuple[TrainConfig, ELMAgent | DQNAgent]:
     return cfg, agent
 
 
-def evaluate_checkpoint(path: str | Path, *, episodes: int | None = None, video: str | None = None) -> dict[str, Any]:
+def evaluate_checkpoint(path: str | Path, *, episodes: int | None = None, video: str | None = None,
+                        env_kwargs: Sequence[str] = ()) -> dict[str, Any]:
     """Greedy evaluation on the run's final (held-out) seeds: reproduces its summary's figures.
 
     With ``video``, the first episode is written there (replayed with ``render()`` for a
     vector-state env); an env that cannot render gives ``"video": None`` and a warning.
+    ``env_kwargs`` (``KEY=VALUE`` items, values read as YAML) replace entries of the kwargs the
+    run's evaluation envs are made with — the agent scored on another setting of its env.
 
     Examples:
         >>> evaluate_checkpoint("runs/maze", episodes=5)  # doctest: +SKIP
         {'checkpoint': 'runs/maze', 'episodes': 5, 'return_mean': 0.95, ...}
+        >>> evaluate_checkpoint("runs/puzzle", episodes=100, env_kwargs=["scramble_depth=8"])  # doctest: +SKIP
+        {..., 'env_kwargs': {'scramble_depth': 8}, 'success_rate': 0.99, ...}
     """
+    bad = [item for item in env_kwargs if not isinstance(item, str) or not item.partition("=")[0] or "=" not in item]
+    if bad:
+        raise ConfigError(f"an env kwarg must be KEY=VALUE, got {bad[0]!r}")
     cfg, agent = load_agent(path)
+    if env_kwargs:
+        cfg = load_config(overrides=[f"eval_env_kwargs.{item}" for item in env_kwargs], **cfg.to_dict())
     return evaluate_agent(cfg, agent, episodes=episodes, video=video, name=str(path))
 
 
@@ -74,8 +85,8 @@ def evaluate_agent(cfg: TrainConfig, agent: ELMAgent | DQNAgent, *, episodes: in
         result = evaluate(agent.greedy, env, seeds=seeds, obs_key=agent.obs_key)
     finally:
         env.close()
-    out: dict[str, Any] = {"checkpoint": name, "env": cfg.env, "model": cfg.model, "episodes": n,
-                           **result.as_metrics(), "returns": result.returns}
+    out: dict[str, Any] = {"checkpoint": name, "env": cfg.env, "env_kwargs": cfg.env_kwargs_for(evaluation=True),
+                           "model": cfg.model, "episodes": n, **result.as_metrics(), "returns": result.returns}
     if video is not None:
         frames = record_episode(cfg, agent, seeds[0])
         out["video"] = str(write_video(video, frames)) if frames else None

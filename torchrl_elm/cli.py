@@ -13,6 +13,7 @@ Examples:
     torchrl-elm recipes
     torchrl-elm train --resume runs/maze
     torchrl-elm eval --checkpoint runs/maze --episodes 20 --video runs/maze/greedy.gif
+    torchrl-elm eval --checkpoint runs/puzzle --episodes 100 --env-kwarg scramble_depth=8
     torchrl-elm plot runs/maze runs/maze-seed1 --out runs/maze.png
     torchrl-elm bench --task maze --models elm,helm,dqn --seeds 0-4 --jobs 2 --out results/bench-maze
     torchrl-elm bench --render results/bench-maze
@@ -93,6 +94,9 @@ def _parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--checkpoint", required=True, help="run folder or checkpoint.pt")
     evaluate.add_argument("--episodes", type=int, help="number of episodes (default: the run's eval_episodes)")
     evaluate.add_argument("--video", help="write the first episode to FILE.gif or FILE.mp4")
+    evaluate.add_argument("--env-kwarg", dest="env_kwargs", action="append", default=[], metavar="KEY=VALUE",
+                          help="score on another setting of the run's env: replaces KEY of the kwargs its "
+                               "evaluation envs are made with, e.g. --env-kwarg scramble_depth=8 (repeatable)")
     plot = sub.add_parser("plot", help="learning curves (eval return, success rate) of run folders into a PNG")
     plot.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run folders (seeds of one env+model are averaged)")
     plot.add_argument("--out", default="learning_curves.png", help="PNG path (default: learning_curves.png)")
@@ -209,7 +213,7 @@ def _eval(args: argparse.Namespace) -> int:
 
     if args.episodes is not None and args.episodes < 1:
         raise ConfigError(f"--episodes must be >= 1, got {args.episodes}")
-    result = evaluate_checkpoint(args.checkpoint, episodes=args.episodes, video=args.video)
+    result = evaluate_checkpoint(args.checkpoint, episodes=args.episodes, video=args.video, env_kwargs=args.env_kwargs)
     print(json.dumps(result, indent=2))
     return 0
 

@@ -116,6 +116,17 @@ def test_eval_with_zero_episodes(good_checkpoint, capsys):
     assert_one_line(err, "--episodes must be >= 1, got 0")
 
 
+@pytest.mark.parametrize("item, message", [
+    ("bogus=1", "bad eval_env_kwargs {'bogus': 1} for 'CartPole-v1'"),
+    ("bogus", "an env kwarg must be KEY=VALUE, got 'bogus'"),
+    ("=1", "an env kwarg must be KEY=VALUE, got '=1'"),
+])
+def test_eval_on_env_kwargs_the_env_refuses(item, message, good_checkpoint, capsys):
+    code, out, err = run_cli(["eval", "--checkpoint", str(good_checkpoint), "--env-kwarg", item], capsys)
+    assert code == 2 and not out
+    assert_one_line(err, message)
+
+
 @pytest.mark.parametrize("content, message", [
     (random.Random(1).randbytes(2048), "is not a ConvTrunk weights file (not a readable torch.save file of tensors"),
     (b"", "is not a ConvTrunk weights file"),
