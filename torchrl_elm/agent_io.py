@@ -56,7 +56,7 @@ def evaluate_checkpoint(path: str | Path, *, episodes: int | None = None, video:
         >>> evaluate_checkpoint("runs/puzzle", episodes=100, env_kwargs=["scramble_depth=8"])  # doctest: +SKIP
         {..., 'env_kwargs': {'scramble_depth': 8}, 'success_rate': 0.99, ...}
     """
-    bad = [item for item in env_kwargs if not isinstance(item, str) or not item.partition("=")[0] or "=" not in item]
+    bad = [item for item in env_kwargs if not isinstance(item, str) or "=" not in item or item.startswith("=")]
     if bad:
         raise ConfigError(f"an env kwarg must be KEY=VALUE, got {bad[0]!r}")
     cfg, agent = load_agent(path)
