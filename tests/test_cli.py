@@ -19,6 +19,7 @@ TINY_MODELS = {
     "elm": ["--set", "model_kwargs.num_features=32"],
     "helm": ["--set", "model_kwargs.hidden_sizes=[16]", "--set", "model_kwargs.num_features=32"],
     "lrf": ["--set", "model_kwargs.num_maps=2"],
+    "kpelm": ["--set", "model_kwargs.num_maps=2", "--set", "model_kwargs.num_features=32"],
     "chelm": ["--set", "model_kwargs.helm.hidden_sizes=[16]", "--set", "model_kwargs.helm.num_features=32"],
 }
 SUMMARY_KEYS = {"env", "model", "seed", "frames", "train_seconds", "eval_episodes", "eval_return_mean",

@@ -19,6 +19,7 @@ from torchrl_elm.modules import (
     ConvTrunk,
     FeatureModule,
     HELMEncoder,
+    KeypointELM,
     LRFEncoder,
     QNetwork,
     RandomFeatures,
@@ -60,7 +61,7 @@ def register_model(spec: ModelSpec) -> ModelSpec:
 
     Examples:
         >>> sorted(MODELS)
-        ['chelm', 'dqn', 'elm', 'helm', 'lrf']
+        ['chelm', 'dqn', 'elm', 'helm', 'kpelm', 'lrf']
     """
     if spec.name in MODELS:
         raise ValueError(f"model {spec.name!r} is already registered")
@@ -96,6 +97,10 @@ register_model(ModelSpec("helm", "H-ELM: stacked ELM sparse autoencoders + a ran
                          {"hidden_sizes": (512,), "num_features": 1024, "scale_s": 10.0}))
 register_model(ModelSpec("lrf", "LRF-ELM: random orthogonal conv filters + square-root pooling", LRFEncoder,
                          {"num_maps": 8, "filter_size": 5, "pool_size": 3, "pool_stride": 4}, image_only=True))
+register_model(ModelSpec(
+    "kpelm", "KP-ELM: random colour filters' spatial soft-argmax keypoints + a random cosine layer", KeypointELM,
+    {"num_maps": 16, "filter_size": 1, "temperature": 0.3, "num_features": 2048, "input_scale": 1.0}, image_only=True,
+))
 register_model(ModelSpec(
     "chelm", "CH-ELM: a frozen CNN trunk (random, pre-trained, or a DQN run's) + H-ELM", _build_chelm,
     {"helm": {"hidden_sizes": (512,), "num_features": 1024, "scale_s": 10.0}},

@@ -8,7 +8,7 @@ from tests.modules import check_bad_inputs, check_frozen_contract, digits_accura
 from torchrl_elm.modules.random_features import RandomFeatures, orthonormalize
 
 
-@pytest.mark.parametrize("activation", ["sigmoid", "tanh", "relu", "rbf", "linear"])
+@pytest.mark.parametrize("activation", ["sigmoid", "tanh", "relu", "cos", "rbf", "linear"])
 @pytest.mark.parametrize("in_shape", [(5,), (1, 8, 8), (3, 4, 6)])
 def test_contract(activation, in_shape):
     def make(seed):
@@ -49,6 +49,15 @@ def test_orthonormalize_shapes():
     q = orthonormalize(torch.randn(3, 7, generator=g))
     assert q.shape == (3, 7)
     torch.testing.assert_close(q @ q.T, torch.eye(3), atol=1e-5, rtol=0)
+
+
+def test_formula_cos_is_random_fourier_features():
+    m = RandomFeatures(in_shape=3, num_features=5, activation="cos", input_scale=2.0, bias_scale=0.5, seed=3)
+    x = torch.randn(4, 3)
+    gen = torch.Generator().manual_seed(3)
+    w = torch.randn(3, 5, generator=gen) / 3**0.5
+    b = torch.rand(5, generator=gen) * 2 * np.pi  # phases uniform in [0, 2 pi), bias_scale unused
+    torch.testing.assert_close(m.encode(x), torch.cos(2.0 * x @ w + b))
 
 
 def test_formula_tanh():

@@ -6,6 +6,7 @@ from torchrl_elm.modules.base import FeatureModule
 from torchrl_elm.modules.chelm import CHELMEncoder
 from torchrl_elm.modules.conv_trunk import ConvTrunk, pretrain_conv_trunk
 from torchrl_elm.modules.helm import HELMEncoder
+from torchrl_elm.modules.keypoints import KeypointELM, SpatialSoftArgmax
 from torchrl_elm.modules.lrf import LRFEncoder
 from torchrl_elm.modules.lstsq_head import LstsqHead
 from torchrl_elm.modules.normal_equations import NormalEquations
@@ -18,11 +19,13 @@ __all__ = [
     "ConvTrunk",
     "FeatureModule",
     "HELMEncoder",
+    "KeypointELM",
     "LRFEncoder",
     "LstsqHead",
     "NormalEquations",
     "QNetwork",
     "RandomFeatures",
+    "SpatialSoftArgmax",
     "Standardized",
     "pretrain_conv_trunk",
 ]

@@ -12,8 +12,8 @@ from torch import Tensor
 
 from torchrl_elm.modules.base import FeatureModule
 
-Activation = Literal["sigmoid", "tanh", "relu", "rbf", "linear"]
-_ACTIVATIONS = ("sigmoid", "tanh", "relu", "rbf", "linear")
+Activation = Literal["sigmoid", "tanh", "relu", "cos", "rbf", "linear"]
+_ACTIVATIONS = ("sigmoid", "tanh", "relu", "cos", "rbf", "linear")
 
 
 def check_positive_int(value: object, name: str) -> int:
@@ -76,13 +76,17 @@ class RandomFeatures(FeatureModule):
     uniformly from ``center_range`` (the input range; ``[0, 1]`` for images, the uint8 mapping)
     and ``gamma = input_scale / d``; ``bias_scale`` is unused there.
 
+    ``activation="cos"`` gives ``h_j = cos(input_scale * x . w_j + b_j)`` with phases ``b_j``
+    uniform in ``[0, 2 pi)``: random Fourier features (Rahimi & Recht 2007) of a Gaussian kernel
+    of bandwidth ``sqrt(d) / input_scale``, the sinusoid ELM; ``bias_scale`` is unused there.
+
     All random tensors are buffers drawn from ``torch.Generator().manual_seed(seed)``: they are
     in ``state_dict``, follow ``.to()``, and ``parameters()`` is empty.
 
     Args:
         in_shape: trailing input shape, an int ``d`` or e.g. ``(C, H, W)``; flattened.
         num_features: number of hidden units ``L``.
-        activation: ``"sigmoid"``, ``"tanh"``, ``"relu"``, ``"rbf"`` or ``"linear"``.
+        activation: ``"sigmoid"``, ``"tanh"``, ``"relu"``, ``"cos"``, ``"rbf"`` or ``"linear"``.
         orthogonal: orthonormalise ``W`` (see above).
         input_scale: multiplies ``x @ W`` (for rbf: ``gamma * d``).
         bias_scale: standard deviation of the bias.
@@ -148,7 +152,11 @@ class RandomFeatures(FeatureModule):
         else:
             w = w / math.sqrt(d)
         self.register_buffer("weight", w * self.input_scale)
-        self.register_buffer("bias", torch.randn(self.num_features, generator=gen) * self.bias_scale)
+        if activation == "cos":
+            bias = torch.rand(self.num_features, generator=gen) * (2 * math.pi)
+        else:
+            bias = torch.randn(self.num_features, generator=gen) * self.bias_scale
+        self.register_buffer("bias", bias)
 
     @property
     def out_features(self) -> int:
@@ -168,6 +176,8 @@ class RandomFeatures(FeatureModule):
             return torch.sigmoid(z)
         if self.activation == "relu":
             return torch.relu(z)
+        if self.activation == "cos":
+            return torch.cos(z)
         return z
 
     def extra_repr(self) -> str:
