@@ -1,0 +1,10 @@
+# DQN baseline of tier "default" target reach (any target, the env's own settings): target_reach_dqn
+# (that task's sweep pick) on the same env settings, γ, exploration schedule, budget and protocol as target_reach_any_kpelm.
+# Not swept for any target.
+extends: target_reach_dqn
+env_kwargs: {}
+num_envs: 10  # as this task's ELM recipe: batched collection costs no frames
+gamma: 0.95
+eval_interval: 2000
+eps_frames: 40000
+frames: 80000
