@@ -3,10 +3,10 @@
 # uniformly random policy succeeds in 18%). H-ELM and LRF-ELM features fit the exact Q* with 39% and
 # 41% optimal actions (recipes/probe_q_star.py, 20,000 states); KP-ELM's keypoints (where 16 random
 # colour filters respond most) with 1,024 cosine units fit it with 84%. 3-step returns (the reward
-# is up to 24 moves away; 1-step targets learned the same policy ~20,000 frames later), ε decaying
-# over 40,000 frames (over 10,000: the replay fills with the greedy policy's loops, held out 0.68 on
-# 100 episodes against 0.75), ridge 1e-3 (1e-4 diverged), γ 0.95 (0.8 leaves far states' values too
-# small to order), 80,000 frames (recipes/README.md, Full difficulty).
+# is up to 24 moves away; 1-step targets reached the same periodic success ~30,000 frames later),
+# ε decaying over 40,000 frames (over 10,000: held out 0.68 on 100 episodes against 0.75), ridge
+# 1e-3 (1e-4 diverged), γ 0.95 (0.8 leaves far states' values too small to order), 80,000 frames
+# (recipes/README.md, Full difficulty).
 env: torchrl_elm/TargetReach-v0
 env_kwargs: {}
 image_size: 32
