@@ -23,6 +23,8 @@ Examples:
     'maze_helm'
     >>> default_recipe("torchrl_elm/TargetReach-v0", "lrf") is None  # its recipe fixes 4 targets
     True
+    >>> default_recipe("torchrl_elm/TargetReach-v0", "kpelm")  # any target, the env's default
+    'target_reach_any_kpelm'
     >>> default_recipe("torchrl_elm/ObjectSorting-v0", "lrf")  # by shape, the env's default
     'object_sorting_shape_lrf'
     >>> [r.name for r in recipes() if r.tier == "hard" and r.model == "dqn"][:2]
