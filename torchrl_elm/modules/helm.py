@@ -15,6 +15,7 @@ from torchrl_elm.modules.fista import FISTA_VARIANTS, FistaVariant, fista_lasso
 from torchrl_elm.modules.random_features import (
     check_positive_float,
     check_positive_int,
+    check_seed,
     orthonormalize,
 )
 
@@ -163,8 +164,7 @@ class HELMEncoder(FeatureModule):
         if zscore_input and d < 2:
             raise ValueError(f"zscore_input=True needs at least 2 input values per sample, got {d}")
         self.zscore_input = zscore_input
-        if isinstance(seed, bool) or not isinstance(seed, int):
-            raise TypeError(f"seed must be an int, got {type(seed).__name__} {seed!r}")
+        check_seed(seed)
 
         gen = torch.Generator().manual_seed(seed)
         for i, h in enumerate(self.hidden_sizes):

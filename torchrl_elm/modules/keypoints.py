@@ -12,10 +12,12 @@ from torch import Tensor
 
 from torchrl_elm.modules.base import FeatureModule, iter_batches
 from torchrl_elm.modules.helm import flat_fit_batch
+from torchrl_elm.modules.lrf import check_filter_size, zscore_per_image
 from torchrl_elm.modules.random_features import (
     RandomFeatures,
     check_positive_float,
     check_positive_int,
+    check_seed,
     orthonormalize,
 )
 from torchrl_elm.modules.standardize import Standardized
@@ -72,12 +74,9 @@ class SpatialSoftArgmax(FeatureModule):
         super().__init__(in_shape=in_shape, in_key=in_key, out_key=out_key, image=True)
         c, h, w = self.in_shape
         self.num_maps = check_positive_int(num_maps, "num_maps")
-        self.filter_size = check_positive_int(filter_size, "filter_size")
+        self.filter_size = check_filter_size(filter_size, h, w)
         self.temperature = check_positive_float(temperature, "temperature")
-        if self.filter_size > min(h, w):
-            raise ValueError(f"filter_size={filter_size} does not fit the {h}x{w} input; expected <= {min(h, w)}")
-        if isinstance(seed, bool) or not isinstance(seed, int):
-            raise TypeError(f"seed must be an int, got {type(seed).__name__} {seed!r}")
+        check_seed(seed)
         r, k = self.filter_size, self.num_maps
         gen = torch.Generator().manual_seed(seed)
         weight = orthonormalize(torch.randn(c * r * r, k, generator=gen)).T.reshape(k, c, r, r)
@@ -92,9 +91,7 @@ class SpatialSoftArgmax(FeatureModule):
         return 4 * self.num_maps
 
     def _encode_flat(self, x: Tensor) -> Tensor:
-        x = x.to(self.weight.dtype)
-        flat = x.reshape(x.shape[0], -1)
-        x = (x - flat.mean(1).view(-1, 1, 1, 1)) / flat.std(1).clamp_min(_EPS).view(-1, 1, 1, 1)
+        x = zscore_per_image(x.to(self.weight.dtype), _EPS)
         maps = F.conv2d(x, self.weight).flatten(2)  # (N, K, positions)
         maps = (maps - maps.mean(2, keepdim=True)) / maps.std(2, keepdim=True).clamp_min(_EPS)
         weights = torch.softmax(torch.cat([maps, -maps], dim=1) / self.temperature, dim=2)

@@ -11,13 +11,29 @@ from tensordict.utils import NestedKey
 from torch import Tensor
 
 from torchrl_elm.modules.base import FeatureModule
-from torchrl_elm.modules.random_features import check_positive_int, orthonormalize
+from torchrl_elm.modules.random_features import check_positive_int, check_seed, orthonormalize
 
 ChannelMode = Literal["sequential", "parallel"]
 InputNorm = Literal["none", "zscore"]
 _CHANNEL_MODES = ("sequential", "parallel")
 _INPUT_NORMS = ("none", "zscore")
 _EPS = 1e-12
+
+
+def check_filter_size(filter_size: object, height: int, width: int) -> int:
+    """Returns ``filter_size`` if it is a positive int no larger than the ``height`` x ``width`` input."""
+    size = check_positive_int(filter_size, "filter_size")
+    if size > min(height, width):
+        raise ValueError(
+            f"filter_size={filter_size} does not fit the {height}x{width} input; expected <= {min(height, width)}"
+        )
+    return size
+
+
+def zscore_per_image(x: Tensor, eps: float) -> Tensor:
+    """``(N, C, H, W)`` images, each standardised over all its values (std clamped at ``eps``)."""
+    flat = x.reshape(x.shape[0], -1)
+    return (x - flat.mean(1).view(-1, 1, 1, 1)) / flat.std(1).clamp_min(eps).view(-1, 1, 1, 1)
 
 
 class LRFEncoder(FeatureModule):
@@ -79,19 +95,14 @@ class LRFEncoder(FeatureModule):
         super().__init__(in_shape=in_shape, in_key=in_key, out_key=out_key, image=True)
         c, h, w = self.in_shape
         self.num_maps = check_positive_int(num_maps, "num_maps")
-        self.filter_size = check_positive_int(filter_size, "filter_size")
+        self.filter_size = check_filter_size(filter_size, h, w)
         self.pool_size = check_positive_int(pool_size, "pool_size")
         self.pool_stride = check_positive_int(pool_stride, "pool_stride")
-        if self.filter_size > min(h, w):
-            raise ValueError(
-                f"filter_size={filter_size} does not fit the {h}x{w} input; expected <= {min(h, w)}"
-            )
         if channel_mode not in _CHANNEL_MODES:
             raise ValueError(f"unknown channel_mode {channel_mode!r}; expected one of {_CHANNEL_MODES}")
         if input_norm not in _INPUT_NORMS:
             raise ValueError(f"unknown input_norm {input_norm!r}; expected one of {_INPUT_NORMS}")
-        if isinstance(seed, bool) or not isinstance(seed, int):
-            raise TypeError(f"seed must be an int, got {type(seed).__name__} {seed!r}")
+        check_seed(seed)
         self.channel_mode = channel_mode
         self.input_norm = input_norm
         self.padding = self.pool_size // 2
@@ -130,10 +141,7 @@ class LRFEncoder(FeatureModule):
     def _encode_flat(self, x: Tensor) -> Tensor:
         x = x.to(self.weight.dtype)
         if self.input_norm == "zscore":
-            flat = x.reshape(x.shape[0], -1)
-            mean = flat.mean(1).view(-1, 1, 1, 1)
-            std = flat.std(1).clamp_min(_EPS).view(-1, 1, 1, 1)
-            x = (x - mean) / std
+            x = zscore_per_image(x, _EPS)
         groups = self.in_shape[0] if self.channel_mode == "parallel" else 1
         c = F.conv2d(x, self.weight, groups=groups)
         p = self.pool_size

@@ -30,6 +30,17 @@ def check_positive_int(value: object, name: str) -> int:
     return value
 
 
+def check_seed(value: object) -> int:
+    """Returns ``value`` if it is an int (not a bool): a seed of ``torch.Generator().manual_seed``.
+
+    Raises:
+        TypeError: if ``value`` is not an int.
+    """
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise TypeError(f"seed must be an int, got {type(value).__name__} {value!r}")
+    return value
+
+
 def check_positive_float(value: object, name: str, *, allow_zero: bool = False) -> float:
     """Returns ``float(value)`` if it is a finite positive (or non-negative) real number."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -127,8 +138,7 @@ class RandomFeatures(FeatureModule):
             raise ValueError(f"unknown activation {activation!r}; expected one of {_ACTIVATIONS}")
         if not isinstance(orthogonal, bool):
             raise TypeError(f"orthogonal must be a bool, got {type(orthogonal).__name__}")
-        if isinstance(seed, bool) or not isinstance(seed, int):
-            raise TypeError(f"seed must be an int, got {type(seed).__name__} {seed!r}")
+        check_seed(seed)
         self.activation = activation
         self.orthogonal = orthogonal
         self.input_scale = check_positive_float(input_scale, "input_scale")
