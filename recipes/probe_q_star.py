@@ -5,7 +5,9 @@ observations, as in training) and a per-action ``LstsqHead`` with the recipe's r
 the env oracle's exact ``Q*(s, a)`` — one random action per sampled state, like one transition
 each — and scored on held-out states by the optimal-action rate: how often the argmax of the
 fitted Q is an optimal action. If that is low, fitted Q-iteration with the same features and data
-cannot do better, whatever its targets.
+cannot do better, whatever its targets. On shortest-path tasks (maze, puzzle, reach) the held-out
+rate is also given by the states' distance to the goal (``Q* = γ^d(s′)``), which tells a
+representation that blurs the last steps from one that cannot plan far.
 
 Usage::
 
@@ -29,6 +31,7 @@ from tensordict import TensorDict
 from torchrl.envs import GrayScale, ToTensorImage
 
 import envs  # noqa: F401  (registers the project's env ids)
+from envs.oracle import ShortestPathOracle
 from torchrl_elm.config import load_config
 from torchrl_elm.machine import machine_info
 from torchrl_elm.modules import LstsqHead
@@ -50,8 +53,36 @@ def observations(raw, cfg) -> torch.Tensor:
 
 
 def optimal_action_rate(encoder, head, obs, mask) -> float:
+    return float(optimal_actions_taken(encoder, head, obs, mask).mean())
+
+
+def optimal_actions_taken(encoder, head, obs, mask) -> torch.Tensor:
+    """1.0 where the fitted Q's greedy action is optimal, per state."""
     greedy = head.predict(encoder.encode(obs)).argmax(-1)
-    return float(mask[torch.arange(len(mask)), greedy].double().mean())
+    return mask[torch.arange(len(mask)), greedy].double()
+
+
+STEP_BINS = ((1, 1), (2, 2), (3, 4), (5, 8), (9, None))
+"""Bins of steps to the goal for the held-out rate of shortest-path tasks."""
+
+
+def rate_by_steps(correct: torch.Tensor, q_star: torch.Tensor, gamma: float) -> dict[str, dict[str, float]]:
+    """Optimal-action rate per bin of steps to the goal, from ``Q*(s, a) = gamma ** d(s')``.
+
+    A state ``d`` steps from the goal has ``max_a Q*(s, a) = gamma ** (d - 1)``.
+
+    Example:
+        >>> rate_by_steps(torch.tensor([1.0, 0.0, 1.0]), torch.tensor([[1.0, 0.9], [0.9, 0.81], [0.81, 0.9]]), 0.9)
+        {'1': {'rate': 1.0, 'states': 1}, '2': {'rate': 0.5, 'states': 2}}
+    """
+    steps = torch.round(torch.log(q_star.max(-1).values) / torch.log(torch.tensor(gamma, dtype=q_star.dtype))) + 1
+    bins = {}
+    for low, high in STEP_BINS:
+        inside = (steps >= low) & (steps <= (high if high is not None else float("inf")))
+        if inside.any():
+            name = str(low) if low == high else f"{low}-{high}" if high else f"{low}+"
+            bins[name] = {"rate": float(correct[inside].mean()), "states": int(inside.sum())}
+    return bins
 
 
 def probe(cfg, train_states: int, test_states: int, seed: int) -> dict:
@@ -69,13 +100,19 @@ def probe(cfg, train_states: int, test_states: int, seed: int) -> dict:
     head.accumulate(features, q_star[torch.arange(train_states), action], action=action).solve_()
     fit_seconds = time.perf_counter() - tic
     rmse = float((head.predict(features).double() - q_star).pow(2).mean().sqrt())
+    test_correct = optimal_actions_taken(encoder, head, x_test, torch.as_tensor(test["optimal_action_mask"]))
+    by_steps = {}
+    if isinstance(env, ShortestPathOracle) and 0 < cfg.gamma < 1:
+        by_steps = {"test_optimal_action_rate_by_steps_to_goal":
+                    rate_by_steps(test_correct, torch.as_tensor(test["q_star"]), cfg.gamma)}
     return {
         "train_states": train_states,
         "test_states": test_states,
         "features": features.shape[-1],
         "train_q_rmse": rmse,
         "train_optimal_action_rate": optimal_action_rate(encoder, head, x_train, torch.as_tensor(train["optimal_action_mask"])),
-        "test_optimal_action_rate": optimal_action_rate(encoder, head, x_test, torch.as_tensor(test["optimal_action_mask"])),
+        "test_optimal_action_rate": float(test_correct.mean()),
+        **by_steps,
         "fit_seconds": fit_seconds,
     }
 
@@ -101,6 +138,10 @@ def main() -> None:
               f"optimal action {row['train_optimal_action_rate']:.3f} (train) "
               f"{row['test_optimal_action_rate']:.3f} (held out), {row['features']} features, "
               f"fit {row['fit_seconds']:.1f} s", flush=True)
+        if "test_optimal_action_rate_by_steps_to_goal" in row:
+            print("  held out by steps to the goal: " + ", ".join(
+                f"{name}: {b['rate']:.3f} ({b['states']})"
+                for name, b in row["test_optimal_action_rate_by_steps_to_goal"].items()), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / f"{Path(args.config).stem}{'_' + '_'.join(args.set) if args.set else ''}.json"

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import torch
+
 from tests.scripts import load_recipe_script
 from torchrl_elm.config import load_config
 
@@ -16,8 +18,20 @@ def test_probe_scores_a_fixed_maze_near_perfect_and_random_targets_far_lower():
     row = probe(maze, train_states=600, test_states=200, seed=0)
     assert row["features"] == 256 and row["train_states"] == 600
     assert row["test_optimal_action_rate"] > 0.9  # 49 cells, every one sampled: fits Q* almost exactly
+    by_steps = row["test_optimal_action_rate_by_steps_to_goal"]
+    assert sum(b["states"] for b in by_steps.values()) == 200 and len(by_steps) >= 3
+    assert all(b["rate"] > 0.8 for b in by_steps.values()), by_steps
     reach = load_config(ROOT / "torchrl_elm" / "recipes" / "target_reach_helm.yaml",
                         overrides=["env_kwargs.num_targets=null", "model_kwargs.hidden_sizes=[64]",
                                    "model_kwargs.num_features=256"])
     hard = probe(reach, train_states=600, test_states=200, seed=0)
     assert hard["test_optimal_action_rate"] < row["test_optimal_action_rate"] - 0.2
+
+
+def test_rate_by_steps_bins_states_by_their_distance_to_the_goal():
+    rate_by_steps = load_recipe_script("probe_q_star").rate_by_steps
+    gamma = 0.9
+    q_star = torch.tensor([[1.0, 0.9], [0.9, 0.81], [0.81, 0.9], [gamma**2, gamma**3], [gamma**11, gamma**12]])
+    correct = torch.tensor([1.0, 0.0, 1.0, 0.0, 1.0])
+    assert rate_by_steps(correct, q_star, gamma) == {"1": {"rate": 1.0, "states": 1}, "2": {"rate": 0.5, "states": 2},
+                                                     "3-4": {"rate": 0.0, "states": 1}, "9+": {"rate": 1.0, "states": 1}}
