@@ -121,6 +121,7 @@ def test_a_recipe_name_a_yaml_path_and_a_config_build_the_same_agent_config(tmp_
     assert Agent(path, out=str(tmp_path / "a"), **TINY).config == by_name
     assert Agent(by_name).config == by_name and by_name.model_kwargs["num_features"] == 1024
     assert Agent(by_name, threads=None, threshold=None).config.threads is None  # None is a value, not "unset"
+    assert Agent("cartpole_elm", out=tmp_path / "a", **TINY).config == by_name  # a pathlib.Path is a path too
 
 
 def test_bad_inputs_are_clear_errors(tmp_path):

@@ -36,7 +36,7 @@ def test_a_policy_pushing_one_way_ends_stuck_and_one_stepping_back_and_forth_end
 
 
 def test_failures_of_a_trained_run_are_summarised_and_tasks_without_goal_distances_refused(tmp_path):
-    Agent("maze_elm", frames=1600, init_random_frames=800, encoder_fit_frames=800, frames_per_batch=400, out=str(tmp_path / "maze"), progress=False).learn().close()
+    Agent("maze_elm", frames=1600, init_random_frames=800, encoder_fit_frames=800, frames_per_batch=400, out=tmp_path / "maze", progress=False).learn().close()
     report = script.failures(tmp_path / "maze", episodes=4)
     s = report["summary"]
     assert s["episodes"] == 4 and s["failed"] == len(report["failures"]) <= 4
@@ -44,6 +44,6 @@ def test_failures_of_a_trained_run_are_summarised_and_tasks_without_goal_distanc
     assert all(not r["success"] for r in report["failures"])
     with pytest.raises(ValueError, match="episodes must be at least 1, got 0"):
         script.failures(tmp_path / "maze", episodes=0)
-    Agent("cartpole_elm", frames=600, out=str(tmp_path / "cartpole"), progress=False).learn().close()
+    Agent("cartpole_elm", frames=600, out=tmp_path / "cartpole", progress=False).learn().close()
     with pytest.raises(ValueError, match="'CartPole-v1' has no goal_distance"):
         script.failures(tmp_path / "cartpole", episodes=1)

@@ -259,6 +259,8 @@ def _check_type(name: str, value: Any, hint: Any) -> Any:
             raise ConfigError(f"{name} must be a finite number, got {value!r}")
         return float(value)
     if hint is str:
+        if isinstance(value, os.PathLike):  # out=Path("runs/x"), as Agent.load and resume take
+            value = os.fspath(value)
         if not isinstance(value, str):
             raise ConfigError(f"{name} must be a string, got {value!r}")
         return value
