@@ -34,7 +34,7 @@ def episode(agent: Agent, env: gymnasium.Env, seed: int) -> dict[str, Any]:
     """One greedy episode: success, steps to the goal (start, closest, end), the cycle it ended in."""
     obs, _ = env.reset(seed=seed)
     task = env.unwrapped
-    start = closest = task.goal_distance()
+    start = closest = distance = task.goal_distance()
     if start is None:
         raise ValueError(f"{env.spec.id} knows no exact goal distance at {env.spec.kwargs}: greedy_failures needs one")
     last_visit: dict[Any, int] = {}
@@ -45,12 +45,13 @@ def episode(agent: Agent, env: gymnasium.Env, seed: int) -> dict[str, Any]:
         period = t - last_visit[state] if state in last_visit else None
         last_visit[state] = t
         obs, _, terminated, truncated, info = env.step(int(agent.predict(obs)[0]))
-        closest = min(closest, task.goal_distance())
+        distance = task.goal_distance()
+        closest = min(closest, distance)
         if terminated or truncated:
             success = bool(info.get("is_success", terminated))
             break
     return {"seed": seed, "success": success, "start_steps": start, "closest_steps": closest,
-            "end_steps": task.goal_distance(), "end_cycle_period": period}
+            "end_steps": distance, "end_cycle_period": period}
 
 
 def failures(run: str | Path, episodes: int, first_seed: int = FIRST_SEED) -> dict[str, Any]:
@@ -65,7 +66,8 @@ def failures(run: str | Path, episodes: int, first_seed: int = FIRST_SEED) -> di
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     agent = Agent.load(run)
     cfg = agent.config
-    env = gymnasium.make(cfg.env, **cfg.env_kwargs_for(evaluation=True))
+    env_kwargs = cfg.env_kwargs_for(evaluation=True)
+    env = gymnasium.make(cfg.env, **env_kwargs)
     if not hasattr(env.unwrapped, "goal_distance"):
         raise ValueError(f"{cfg.env!r} has no goal_distance(): greedy_failures needs a shortest-path task "
                          "(maze, puzzle, reach)")
@@ -74,11 +76,11 @@ def failures(run: str | Path, episodes: int, first_seed: int = FIRST_SEED) -> di
     summary = {
         "episodes": episodes,
         "failed": len(failed),
-        "came_within_2_steps": sum(r["closest_steps"] is not None and r["closest_steps"] <= 2 for r in failed),
+        "came_within_2_steps": sum(r["closest_steps"] <= 2 for r in failed),
         "ended_stuck": sum(r["end_cycle_period"] == 1 for r in failed),
         "ended_cycling": sum((r["end_cycle_period"] or 0) > 1 for r in failed),
     }
-    return {"run": str(run), "env": cfg.env, "env_kwargs": cfg.env_kwargs_for(evaluation=True),
+    return {"run": str(run), "env": cfg.env, "env_kwargs": env_kwargs,
             "summary": summary, "failures": failed}
 
 

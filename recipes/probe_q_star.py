@@ -52,10 +52,6 @@ def observations(raw, cfg) -> torch.Tensor:
     return td["pixels"]
 
 
-def optimal_action_rate(encoder, head, obs, mask) -> float:
-    return float(optimal_actions_taken(encoder, head, obs, mask).mean())
-
-
 def optimal_actions_taken(encoder, head, obs, mask) -> torch.Tensor:
     """1.0 where the fitted Q's greedy action is optimal, per state."""
     greedy = head.predict(encoder.encode(obs)).argmax(-1)
@@ -110,7 +106,8 @@ def probe(cfg, train_states: int, test_states: int, seed: int) -> dict:
         "test_states": test_states,
         "features": features.shape[-1],
         "train_q_rmse": rmse,
-        "train_optimal_action_rate": optimal_action_rate(encoder, head, x_train, torch.as_tensor(train["optimal_action_mask"])),
+        "train_optimal_action_rate": float(optimal_actions_taken(encoder, head, x_train,
+                                                                 torch.as_tensor(train["optimal_action_mask"])).mean()),
         "test_optimal_action_rate": float(test_correct.mean()),
         **by_steps,
         "fit_seconds": fit_seconds,
