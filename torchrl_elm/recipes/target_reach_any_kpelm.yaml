@@ -6,12 +6,15 @@
 # is up to 24 moves away; 1-step targets reached the same periodic success ~30,000 frames later),
 # ε decaying over 40,000 frames (over 10,000: held out 0.68 on 100 episodes against 0.75), ridge
 # 1e-3 (1e-4 diverged), γ 0.95 (0.8 leaves far states' values too small to order), 80,000 frames
-# (recipes/README.md, Full difficulty).
+# (recipes/README.md, Full difficulty). The cosine layer's input scale 2 and advantage learning 0.5
+# (the action gap one step from the goal, where most failures are): 4/5 seeds in the bench against
+# 3/5, held out on 100 episodes 0.85 on average against 0.76 with neither.
 env: torchrl_elm/TargetReach-v0
 env_kwargs: {}
 image_size: 32
 model: kpelm
-model_kwargs: {num_maps: 16, filter_size: 1, temperature: 0.3, num_features: 1024}
+model_kwargs: {num_maps: 16, filter_size: 1, temperature: 0.3, num_features: 1024, input_scale: 2.0}
+advantage_learning: 0.5
 standardize: false  # per-pixel standardisation rescales colours by how often a pixel is covered
 ridge: 1.0e-3
 n_steps: 3
