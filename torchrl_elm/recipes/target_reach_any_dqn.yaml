@@ -1,6 +1,8 @@
 # DQN baseline of tier "default" target reach (any target, the env's own settings): target_reach_dqn
 # (that task's sweep pick) on the same env settings, γ, exploration schedule, budget and protocol as target_reach_any_kpelm.
-# Not swept for any target.
+# Its own sweep (lr {5e-4, 1e-3} x network {small, default}, 50 updates per batch, 3 seeds;
+# recipes/results/dqn_sweep/target_reach_any.md) solved no seed anywhere, every held-out return
+# within noise of a random policy's, so it keeps this (cheaper) small network.
 extends: target_reach_dqn
 env_kwargs: {}
 num_envs: 10  # as this task's ELM recipe: batched collection costs no frames
