@@ -2,7 +2,7 @@
 # hand position every episode), 24 joint steps, a success radius of 0.1, 100-step episodes (a
 # uniformly random policy succeeds in 18%). H-ELM and LRF-ELM features fit the exact Q* with 39% and
 # 41% optimal actions (recipes/probe_q_star.py, 20,000 states); KP-ELM's keypoints (where 16 random
-# colour filters respond most) with 1,024 cosine units fit it with 84%. 3-step returns (the reward
+# colour filters respond most) with 1,024 cosine units fit it with 84% (86% at input scale 2). 3-step returns (the reward
 # is up to 24 moves away; 1-step targets reached the same periodic success ~30,000 frames later),
 # ε decaying over 40,000 frames (over 10,000: held out 0.68 on 100 episodes against 0.75), ridge
 # 1e-3 (1e-4 diverged), γ 0.95 (0.8 leaves far states' values too small to order), 80,000 frames
