@@ -341,6 +341,9 @@ def test_no_speedup_without_a_dqn_row_or_a_solved_seed():
     text = render_markdown(results)
     assert text.startswith("# torchrl-elm bench\n") and "Command: `torchrl-elm bench --task maze`" in text
     assert "Machine: EPYC (2 logical CPUs), torch 2.13" in text and "lower bound" in text
+    assert "Note:" not in text
+    noted = render_markdown(results | {"note": "maze_dqn rows removed: its recipe changed"})
+    assert "\nNote: maze_dqn rows removed: its recipe changed\n" in noted  # why rows of the command are missing
 
 
 def test_the_headline_picks_the_fastest_elm_and_judges_the_claim():

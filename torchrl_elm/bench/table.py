@@ -161,7 +161,7 @@ median and p99). *peak RSS*: the largest peak resident memory of a training proc
 
 
 def render_markdown(results: dict[str, Any]) -> str:
-    """``results.md``: date, machine, command, the table and the column glossary.
+    """``results.md``: date, machine, command, the ``note`` if there is one, the table and the column glossary.
 
     Examples:
         >>> text = render_markdown({"date": "2026-12-13T12:00:00+00:00", "command": "torchrl-elm bench",
@@ -183,6 +183,7 @@ def render_markdown(results: dict[str, Any]) -> str:
         f"Command: `{results['command']}`",
         "",
         *[line for r in results.get("resumed", []) for line in (f"Resumed {r['date']}: `{r['command']}`", "")],
+        *([f"Note: {results['note']}", ""] if results.get("note") else []),
         *table_lines(results),
         "",
         FOOTNOTE,
