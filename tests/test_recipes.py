@@ -41,7 +41,8 @@ def test_every_model_of_a_task_meets_one_protocol(task):
     """Same env settings, images, threshold and evaluation schedule for the ELM models and DQN (BENCHMARKS.md)."""
     def protocol(cfg):
         return (cfg.env, cfg.env_kwargs, cfg.from_pixels, cfg.image_size, cfg.grayscale, cfg.frame_stack,
-                cfg.threshold, cfg.eval_first, cfg.eval_interval, cfg.eval_episodes, cfg.stop_on_solve, cfg.stop_streak)
+                cfg.threshold, cfg.eval_first, cfg.eval_interval, cfg.eval_episodes, cfg.eval_fresh_seeds, cfg.stop_on_solve,
+                cfg.stop_streak)
 
     protocols = {p.stem: protocol(load_config(p)) for p in CONFIGS if _task(p) == task}
     assert len(set(map(repr, protocols.values()))) == 1, protocols

@@ -103,7 +103,7 @@ def test_names_and_paths_resolve_apart(tmp_path, monkeypatch):
 
 
 PROTOCOL = ("env", "env_kwargs", "eval_env_kwargs", "frames", "image_size", "grayscale", "frame_stack", "gamma", "eval_first",
-            "eval_interval", "eval_episodes", "stop_on_solve", "stop_streak", "threshold")
+            "eval_interval", "eval_episodes", "eval_fresh_seeds", "stop_on_solve", "stop_streak", "threshold")
 
 
 def test_each_hard_task_pairs_an_elm_recipe_with_a_dqn_one_on_the_same_protocol(capsys):

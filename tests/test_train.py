@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from tests.hostile.helpers import spy_on_evaluations
 from torchrl_elm.config import ConfigError, load_config
+from torchrl_elm.evaluation import eval_seeds, final_eval_seeds
 from torchrl_elm.train import train
 
 # Every evaluation "solves" (returns are >= 0 > threshold), one evaluation per 40-frame batch, the first
@@ -27,6 +29,19 @@ def test_stop_on_solve_waits_for_the_streak_but_times_the_first_pass(tmp_path, s
 def test_without_stop_on_solve_the_whole_budget_runs(tmp_path):
     summary = train(load_config(env="torchrl_elm/Maze-v0", model="elm", out=str(tmp_path), overrides=TINY))
     assert summary["frames"] == 400 and summary["solve_frames"] == 40
+
+
+@pytest.mark.parametrize("fresh", [False, True])
+def test_periodic_evaluations_replay_the_first_ones_seeds_or_play_fresh_ones(tmp_path, monkeypatch, fresh):
+    seen = spy_on_evaluations(monkeypatch)
+    train(load_config(env="torchrl_elm/Maze-v0", model="elm", out=str(tmp_path), seed=3,
+                      overrides=[*TINY, "eval_episodes=2", f"eval_fresh_seeds={str(fresh).lower()}"]))
+    *periodic, final = seen
+    assert len(periodic) == 10 and periodic[0] == tuple(eval_seeds(3, 2))  # one per 40-frame batch
+    assert final == tuple(final_eval_seeds(3, 2))
+    played = set().union(*map(set, periodic))
+    assert len(played) == (2 * len(periodic) if fresh else 2)  # fresh: no start played twice
+    assert not played & set(final)
 
 
 def test_stop_streak_must_be_positive():

@@ -162,6 +162,10 @@ class TrainConfig:
     the first batch boundary at or after each point."""
     eval_episodes: int = 10
     """Greedy episodes per evaluation, on seeds disjoint from training."""
+    eval_fresh_seeds: bool = False
+    """Each periodic evaluation plays starts no earlier evaluation played; False replays the
+    first evaluation's seeds every time (consecutive passes of ``stop_streak`` then test the same
+    starts again, which a policy that solves those particular starts passes by chance)."""
     threshold: float | None = None
     """Mean evaluation return counted as solved; None uses the env's ``reward_threshold``."""
     stop_on_solve: bool = False

@@ -22,8 +22,8 @@ class EvalSchedule:
         (False, True)
         >>> schedule.record(1000, seconds=2.0, score=0.95), schedule.record(2000, seconds=4.0, score=1.0)
         (False, True)
-        >>> schedule.solve_frames, schedule.solve_seconds
-        (1000, 2.0)
+        >>> schedule.solve_frames, schedule.solve_seconds, schedule.evaluations
+        (1000, 2.0, 2)
         >>> grid = EvalSchedule(interval=2000, total_frames=9000, first=250)
         >>> points = []
         >>> while grid.next_eval < 9000:
@@ -43,6 +43,7 @@ class EvalSchedule:
     streak: int = 0
     solve_frames: int | None = None
     solve_seconds: float | None = None
+    evaluations: int = 0
 
     def __post_init__(self) -> None:
         self.next_eval = self.next_eval or self.first or self.interval
@@ -58,6 +59,7 @@ class EvalSchedule:
 
     def record(self, frames: int, *, seconds: float, score: float) -> bool:
         """Books an evaluation's mean return; returns whether the run should stop."""
+        self.evaluations += 1
         while self.next_eval <= frames:
             self.next_eval = self._after(self.next_eval)
         solved = self.threshold is not None and score >= self.threshold

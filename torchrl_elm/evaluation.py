@@ -25,9 +25,29 @@ FINAL_SEED_OFFSET = 2_000_000
 """Final (held-out) evaluation seeds are ``FINAL_SEED_OFFSET + 1000 * train_seed + episode``."""
 
 
-def eval_seeds(train_seed: int, episodes: int) -> list[int]:
-    """The seeds of a run's periodic evaluations (which decide ``stop_on_solve``)."""
-    return [EVAL_SEED_OFFSET + 1000 * train_seed + i for i in range(episodes)]
+FRESH_EVAL_SEED_OFFSET = 3_000_000
+"""With ``eval_fresh_seeds``, evaluation ``k`` ≥ 1 of a run plays seeds from
+``FRESH_EVAL_SEED_OFFSET + 1_000_000 * train_seed + k * episodes``: never a training seed,
+never a seed of the same run's other evaluations or of its final one."""
+
+
+def eval_seeds(train_seed: int, episodes: int, evaluation: int = 0) -> list[int]:
+    """The seeds of a run's periodic evaluation number ``evaluation`` (0 for the first one).
+
+    Evaluation 0's set is what every evaluation replays by default; ``eval_fresh_seeds`` runs play
+    set ``k`` at their evaluation ``k``, so no two evaluations share a start and
+    ``stop_streak`` consecutive passes are independent tests.
+
+    Examples:
+        >>> eval_seeds(0, 3), eval_seeds(0, 3, evaluation=2)
+        ([1000000, 1000001, 1000002], [3000006, 3000007, 3000008])
+    """
+    if evaluation == 0:
+        return [EVAL_SEED_OFFSET + 1000 * train_seed + i for i in range(episodes)]
+    if evaluation < 0 or (evaluation + 1) * episodes > 1_000_000:
+        raise ValueError(f"evaluation must be in [0, {1_000_000 // episodes}) for {episodes} episodes, "
+                         f"got {evaluation!r}")
+    return [FRESH_EVAL_SEED_OFFSET + 1_000_000 * train_seed + evaluation * episodes + i for i in range(episodes)]
 
 
 def final_eval_seeds(train_seed: int, episodes: int) -> list[int]:

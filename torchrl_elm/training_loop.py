@@ -85,7 +85,6 @@ class TrainingLoop:
         self.agent = learner.agent
         self.world = world_size()
         self.resumable = cfg.collectors == 1  # a collector worker's envs live in the worker's process
-        self.periodic_seeds = eval_seeds(cfg.seed, cfg.eval_episodes)
         self.schedule = EvalSchedule(interval=cfg.eval_interval, total_frames=cfg.frames,
                                      threshold=resolved_threshold(cfg), stop_on_solve=cfg.stop_on_solve,
                                      stop_streak=cfg.stop_streak, first=cfg.eval_first)
@@ -241,13 +240,18 @@ class TrainingLoop:
         log_metrics(self.run.logger, train_metrics, self.frames)
         return train_metrics
 
+    def _periodic_seeds(self) -> list[int]:
+        """This evaluation's seeds: the first evaluation's again, or fresh ones (``eval_fresh_seeds``)."""
+        evaluation = self.schedule.evaluations if self.cfg.eval_fresh_seeds else 0
+        return eval_seeds(self.cfg.seed, self.cfg.eval_episodes, evaluation=evaluation)
+
     def _evaluate_and_stop(self) -> bool:
         self.clock.pause()
         tic = time.perf_counter()
         with self.times.phase("eval"):
             score = None
             if rank0():
-                result = _evaluate(self.agent, self.eval_env, self.periodic_seeds)
+                result = _evaluate(self.agent, self.eval_env, self._periodic_seeds())
                 metrics = {f"eval/{k}": v for k, v in result.as_metrics().items()}
                 log_metrics(self.run.logger, {**metrics, "eval/seconds": time.perf_counter() - tic}, self.frames)
                 score = result.return_mean

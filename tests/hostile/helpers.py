@@ -63,6 +63,21 @@ def figures(folder: Path) -> dict:
     return {k: v for k, v in summary.items() if k not in TIMINGS}
 
 
+def spy_on_evaluations(monkeypatch) -> list[tuple[int, ...]]:
+    """The seeds of every evaluation a training run plays from now on (periodic ones, then the final one)."""
+    from torchrl_elm import training_loop
+
+    seen: list[tuple[int, ...]] = []
+    real = training_loop._evaluate
+
+    def spy(agent, env, seeds):
+        seen.append(tuple(seeds))
+        return real(agent, env, seeds)
+
+    monkeypatch.setattr(training_loop, "_evaluate", spy)
+    return seen
+
+
 def siblings(folder: Path) -> list[str]:
     """What lies beside ``folder`` (staging folders, locks, journals) besides it."""
     return sorted(p.name for p in folder.parent.iterdir() if p.name != folder.name)

@@ -7,7 +7,7 @@ import signal
 import pytest
 import torch
 
-from tests.hostile.helpers import figures, siblings
+from tests.hostile.helpers import figures, siblings, spy_on_evaluations
 from torchrl_elm.config import load_config
 from torchrl_elm.errors import TrainingFailed, TrainingInterrupted
 from torchrl_elm.train import resume, train
@@ -76,6 +76,21 @@ def test_stopped_and_resumed_equals_uninterrupted(name, tmp_path, monkeypatch):
     summary = resume(out)
     assert figures(out) == expected and summary["out"] == str(out)
     assert siblings(out) == ["ref"]
+
+
+def test_a_resumed_run_plays_the_fresh_evaluation_seeds_the_uninterrupted_run_plays(tmp_path, monkeypatch):
+    extra = [*MAZE, "eval_fresh_seeds=true"]
+    with monkeypatch.context() as patch:
+        uninterrupted = spy_on_evaluations(patch)
+        train(_cfg("torchrl_elm/Maze-v0", "elm", extra, tmp_path / "ref"))
+    with monkeypatch.context() as patch:
+        _stop_after_solve(patch, 3, "signal")
+        with pytest.raises(TrainingInterrupted):
+            train(_cfg("torchrl_elm/Maze-v0", "elm", extra, tmp_path / "run", checkpoint_every=2))
+    resumed = spy_on_evaluations(monkeypatch)
+    resume(tmp_path / "run")
+    assert len(resumed) == 3 and resumed == uninterrupted[-3:]  # the evaluations at 160 and 200 frames, the final
+    assert len(set(uninterrupted)) == len(uninterrupted)
 
 
 def test_resumed_csv_logs_equal_the_uninterrupted_ones(tmp_path, monkeypatch):
