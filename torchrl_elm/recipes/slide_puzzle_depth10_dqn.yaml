@@ -4,3 +4,4 @@ extends: slide_puzzle_dqn
 env_kwargs: {min_scramble_depth: 1}
 eval_env_kwargs: {min_scramble_depth: null}
 frames: 40000
+eval_fresh_seeds: true  # every evaluation new starts: stop_streak's 3 passes are 3 independent tests

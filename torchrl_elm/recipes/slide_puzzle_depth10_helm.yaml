@@ -13,3 +13,4 @@ model_kwargs: {hidden_sizes: [512], num_features: 4096, scale_s: 10.0}
 ridge: 1.0e-4
 frames_per_batch: 2000
 frames: 40000
+eval_fresh_seeds: true  # every evaluation new starts: stop_streak's 3 passes are 3 independent tests
