@@ -1,6 +1,7 @@
 # DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
 # settings, image size and evaluation protocol as this task's ELM recipes.
-# The maze sweep's pick (the other navigation task; no sweep of its own yet).
+# The maze sweep's pick (the other navigation task); the puzzle's own sweep (lr {5e-4, 1e-3} x network
+# {small, default}, 50 updates per batch, 3 seeds; recipes/results/dqn_sweep/slide_puzzle.md) ranks it first.
 env: torchrl_elm/SlidePuzzle-v0
 env_kwargs: {scramble_depth: 6}
 image_size: 32
