@@ -8,5 +8,6 @@ env_kwargs: {}
 num_envs: 10  # as this task's ELM recipe: batched collection costs no frames
 gamma: 0.95
 eval_interval: 2000
+eval_fresh_seeds: true  # every evaluation new starts: stop_streak's 3 passes are 3 independent tests
 eps_frames: 40000
 frames: 80000
