@@ -27,8 +27,9 @@ FINAL_SEED_OFFSET = 2_000_000
 
 FRESH_EVAL_SEED_OFFSET = 3_000_000
 """With ``eval_fresh_seeds``, evaluation ``k`` ≥ 1 of a run plays seeds from
-``FRESH_EVAL_SEED_OFFSET + 1_000_000 * train_seed + k * episodes``: never a training seed,
-never a seed of the same run's other evaluations or of its final one."""
+``FRESH_EVAL_SEED_OFFSET + 1_000_000 * train_seed + k * episodes``: for training seeds below
+1,000 (as with the offsets above) never a training env's seed, another evaluation's or the
+final one's."""
 
 
 def eval_seeds(train_seed: int, episodes: int, evaluation: int = 0) -> list[int]:
