@@ -20,6 +20,7 @@ buffer_size: 50000
 eval_first: 250
 eval_interval: 2000
 eval_episodes: 20
+eval_fresh_seeds: true  # every evaluation new starts: stop_streak's 3 passes are 3 independent tests
 stop_on_solve: true
 stop_streak: 3
 gamma: 0.0

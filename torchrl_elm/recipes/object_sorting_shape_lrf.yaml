@@ -17,6 +17,7 @@ encoder_fit_frames: 500
 eval_interval: 2000
 eval_first: 250  # geometric start, the same for every model of the task (BENCHMARKS.md)
 eval_episodes: 20
+eval_fresh_seeds: true  # every evaluation new starts: stop_streak's 3 passes are 3 independent tests
 stop_on_solve: true
 stop_streak: 3
 gamma: 0.0
