@@ -44,6 +44,12 @@ def test_periodic_evaluations_replay_the_first_ones_seeds_or_play_fresh_ones(tmp
     assert not played & set(final)
 
 
+@pytest.mark.parametrize("evaluation", [-1, 50_000])
+def test_an_evaluation_number_outside_the_runs_fresh_seeds_is_refused(evaluation):
+    with pytest.raises(ValueError, match=rf"evaluation must be in \[0, 50000\) for 20 episodes, got {evaluation}"):
+        eval_seeds(0, 20, evaluation=evaluation)
+
+
 def test_stop_streak_must_be_positive():
     with pytest.raises(ConfigError, match="stop_streak must be >= 1, got 0"):
         load_config(env="torchrl_elm/Maze-v0", overrides=["stop_streak=0"])

@@ -27,9 +27,12 @@ FINAL_SEED_OFFSET = 2_000_000
 
 FRESH_EVAL_SEED_OFFSET = 3_000_000
 """With ``eval_fresh_seeds``, evaluation ``k`` ≥ 1 of a run plays seeds from
-``FRESH_EVAL_SEED_OFFSET + 1_000_000 * train_seed + k * episodes``: for training seeds below
-1,000 (as with the offsets above) never a training env's seed, another evaluation's or the
+``FRESH_EVAL_SEED_OFFSET + FRESH_SEEDS_PER_RUN * train_seed + k * episodes``: for training seeds
+below 1,000 (as with the offsets above) never a training env's seed, another evaluation's or the
 final one's."""
+
+FRESH_SEEDS_PER_RUN = 1_000_000
+"""How many fresh evaluation seeds one training seed owns (its evaluations × episodes)."""
 
 
 def eval_seeds(train_seed: int, episodes: int, evaluation: int = 0) -> list[int]:
@@ -45,10 +48,11 @@ def eval_seeds(train_seed: int, episodes: int, evaluation: int = 0) -> list[int]
     """
     if evaluation == 0:
         return [EVAL_SEED_OFFSET + 1000 * train_seed + i for i in range(episodes)]
-    if evaluation < 0 or (evaluation + 1) * episodes > 1_000_000:
-        raise ValueError(f"evaluation must be in [0, {1_000_000 // episodes}) for {episodes} episodes, "
+    if evaluation < 0 or (evaluation + 1) * episodes > FRESH_SEEDS_PER_RUN:
+        raise ValueError(f"evaluation must be in [0, {FRESH_SEEDS_PER_RUN // episodes}) for {episodes} episodes, "
                          f"got {evaluation!r}")
-    return [FRESH_EVAL_SEED_OFFSET + 1_000_000 * train_seed + evaluation * episodes + i for i in range(episodes)]
+    first = FRESH_EVAL_SEED_OFFSET + FRESH_SEEDS_PER_RUN * train_seed + evaluation * episodes
+    return list(range(first, first + episodes))
 
 
 def final_eval_seeds(train_seed: int, episodes: int) -> list[int]:
