@@ -42,11 +42,23 @@ def test_no_recipe_trains_the_bare_defaults(tmp_path, capsys):
     assert resolved["eval_first"] is None and resolved["stop_on_solve"] is False
 
 
-def test_a_pair_without_a_recipe_trains_the_defaults_silently(tmp_path, capsys):
+def test_a_pair_without_a_recipe_trains_the_defaults_and_names_the_envs_recipes(tmp_path, capsys):
     assert default_recipe("torchrl_elm/Maze-v0", "chelm") is None
     out = tmp_path / "chelm"
     assert main(["train", "--env", "torchrl_elm/Maze-v0", "--model", "chelm", "--out", str(out), *TINY_RUN,
                  "--set", "model_kwargs.helm.hidden_sizes=[16]", "--set", "model_kwargs.helm.num_features=32"]) == 0
+    err = capsys.readouterr().err
+    assert ("no recipe trains chelm on torchrl_elm/Maze-v0, so this trains the bare defaults; the env's recipes "
+            "at its defaults: maze_dqn, maze_elm, maze_helm, maze_lrf") in err
+    resolved = yaml.safe_load((out / "config.yaml").read_text())
+    assert resolved["eval_first"] is None and resolved["stop_on_solve"] is False
+
+
+def test_an_env_without_recipes_trains_the_defaults_silently(tmp_path, capsys):
+    assert main(["train", "--env", "Acrobot-v1", "--model", "elm", "--out", str(tmp_path / "acrobot"),
+                 "--set", "frames=100", "--set", "frames_per_batch=50", "--set", "init_random_frames=50", "--set", "encoder_fit_frames=50",
+                 "--set", "eval_episodes=1", "--set", "eval_interval=100", "--set", "progress=false",
+                 "--set", "env_kwargs.max_episode_steps=20"]) == 0
     assert "recipe" not in capsys.readouterr().err
 
 

@@ -44,7 +44,15 @@ from torchrl_elm.errors import (
     resume_hint,
 )
 from torchrl_elm.models import MODELS
-from torchrl_elm.recipes import RECIPES, TIERS, config_file, default_recipe, recipe_path, recipes
+from torchrl_elm.recipes import (
+    RECIPES,
+    TIERS,
+    config_file,
+    default_recipe,
+    env_default_recipes,
+    recipe_path,
+    recipes,
+)
 
 EXIT_USAGE = 2
 EXIT_INTERNAL = 1
@@ -147,13 +155,12 @@ def _train(args: argparse.Namespace) -> int:
             raise ConfigError(f"--resume continues the run with its own config: drop {', '.join(given)}")
         agent = Agent.resume(args.resume)
     else:
-        recipe = None if args.config is not None or args.no_recipe else default_recipe(
-            args.env or TrainConfig.env, args.model or TrainConfig.model)
+        by_pair = args.config is None and not args.no_recipe
+        env, model = args.env or TrainConfig.env, args.model or TrainConfig.model
+        recipe = default_recipe(env, model) if by_pair else None
         agent = Agent(_config(args, recipe))
-        if recipe is not None and rank0():  # once everything is checked: a bad input stays one line
-            print(f"torchrl-elm: training the recipe {recipe} ({recipe_path(recipe)}), the tuned settings of "
-                  f"{agent.config.env} with {agent.config.model}; flags and --set override it, --no-recipe "
-                  "trains the bare defaults", file=sys.stderr)
+        if by_pair and rank0():  # once everything is checked: a bad input stays one line
+            _say_what_trains(recipe, agent.config)
     with agent:
         summary = agent.learn().summary
         if not rank0():  # rank 0 reports the run (its summary is every rank's)
@@ -161,6 +168,19 @@ def _train(args: argparse.Namespace) -> int:
     print(json.dumps(summary, indent=2))
     print(f"results: {summary['out']}/summary.json, config.yaml, checkpoint.pt")
     return 0
+
+
+def _say_what_trains(recipe: str | None, config: TrainConfig) -> None:
+    """One stderr line for ``train --env E --model M`` without ``--config``: the pair's recipe, or
+    that the pair has none and which recipes the env has (silent for an env without recipes)."""
+    if recipe is not None:
+        print(f"torchrl-elm: training the recipe {recipe} ({recipe_path(recipe)}), the tuned settings of "
+              f"{config.env} with {config.model}; flags and --set override it, --no-recipe "
+              "trains the bare defaults", file=sys.stderr)
+    elif others := env_default_recipes(config.env):
+        print(f"torchrl-elm: no recipe trains {config.model} on {config.env}, so this trains the bare defaults; "
+              f"the env's recipes at its defaults: {', '.join(others)} (their tables: recipes/README.md)",
+              file=sys.stderr)
 
 
 def _config(args: argparse.Namespace, recipe: str | None = None) -> TrainConfig:

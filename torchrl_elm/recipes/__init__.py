@@ -138,3 +138,13 @@ def default_recipe(env: str, model: str) -> str | None:
         raise RuntimeError(f"recipes {matches} all claim ({env}, {model})")
     return matches[0] if matches else None
 
+
+def env_default_recipes(env: str) -> list[str]:
+    """The names of the recipes that train ``env`` at its default settings, one per model.
+
+    Example:
+        >>> env_default_recipes("torchrl_elm/TargetReach-v0")
+        ['target_reach_any_dqn', 'target_reach_any_kpelm']
+    """
+    return [r.name for r in recipes() if r.env == env and r.tier == "default"]
+
