@@ -141,8 +141,8 @@ def main() -> None:
                 for name, b in row["test_optimal_action_rate_by_steps_to_goal"].items()), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    path = out / f"{Path(args.config).stem}{'_' + '_'.join(args.set) if args.set else ''}.json"
-    path = path.with_name(path.name.replace("=", "-").replace("/", "-"))
+    file_name = f"{Path(args.config).stem}{'_' + '_'.join(args.set) if args.set else ''}.json"
+    path = out / file_name.replace("=", "-").replace("/", "-")  # a --set value may hold a path
     path.write_text(json.dumps({"config": cfg.to_dict(), "overrides": args.set, "machine": machine_info(),
                                 "rows": rows}, indent=2))
     print(f"results: {path}")
