@@ -1,5 +1,6 @@
 """Does ``torchrl-elm train --env E --model M`` learn without ``--config``? Runs the line, seeds × pairs.
 
+    python recipes/check_defaults.py --seeds 0-4            # every thesis env with every ELM model
     python recipes/check_defaults.py --pairs torchrl_elm/Maze-v0:helm torchrl_elm/Maze-v0:chelm --seeds 0-4
     python recipes/check_defaults.py --out results/defaults --resume     # keep finished runs
 
@@ -27,10 +28,12 @@ sys.path.insert(0, str(ROOT))  # this checkout's torchrl_elm when run as a scrip
 from torchrl_elm.bench.plan import parse_seeds  # noqa: E402
 from torchrl_elm.bench.processes import run_measured  # noqa: E402
 from torchrl_elm.machine import machine_info  # noqa: E402
+from torchrl_elm.models import MODELS  # noqa: E402
 from torchrl_elm.recipes import default_recipe  # noqa: E402
 
-DEFAULT_PAIRS = [f"torchrl_elm/{env}:{model}" for env in ("Maze-v0", "RockPaperScissors-v0")
-                 for model in ("elm", "helm", "lrf", "chelm")]
+THESIS_ENVS = ("Maze-v0", "SlidePuzzle-v0", "TargetReach-v0", "ObjectSorting-v0", "RockPaperScissors-v0")
+DEFAULT_PAIRS = [f"torchrl_elm/{env}:{model}" for env in THESIS_ENVS for model in MODELS if model != "dqn"]
+"""Every thesis env with every ELM model: the pairs the README's ``train --env E --model M`` line promises."""
 
 
 def run_pair(env: str, model: str, seed: int, out: Path, resume: bool) -> dict[str, Any]:
