@@ -147,4 +147,3 @@ def env_default_recipes(env: str) -> list[str]:
         ['target_reach_any_dqn', 'target_reach_any_kpelm']
     """
     return [r.name for r in recipes() if r.env == env and r.tier == "default"]
-
