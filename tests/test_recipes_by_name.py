@@ -57,8 +57,8 @@ def test_a_pair_without_a_recipe_trains_the_defaults_and_names_the_envs_recipes(
 def test_an_env_without_recipes_trains_the_defaults_silently(tmp_path, capsys):
     assert main(["train", "--env", "Acrobot-v1", "--model", "elm", "--out", str(tmp_path / "acrobot"),
                  "--set", "frames=100", "--set", "frames_per_batch=50", "--set", "init_random_frames=50",
-                 "--set", "encoder_fit_frames=50", "--set", "eval_episodes=1", "--set", "eval_interval=100", "--set", "progress=false",
-                 "--set", "env_kwargs.max_episode_steps=20"]) == 0
+                 "--set", "encoder_fit_frames=50", "--set", "eval_episodes=1", "--set", "eval_interval=100",
+                 "--set", "progress=false", "--set", "env_kwargs.max_episode_steps=20"]) == 0
     assert "recipe" not in capsys.readouterr().err
 
 

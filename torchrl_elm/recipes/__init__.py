@@ -133,7 +133,7 @@ def recipes() -> tuple[RecipeInfo, ...]:
 
 def default_recipe(env: str, model: str) -> str | None:
     """The name of the recipe that trains ``model`` on ``env`` at the env's default settings, if any."""
-    matches = [r.name for r in recipes() if r.env == env and r.model == model and r.tier == "default"]
+    matches = [r.name for r in _scored_at_env_defaults(env) if r.model == model]
     if len(matches) > 1:  # a shipped-recipe invariant, checked by the tests
         raise RuntimeError(f"recipes {matches} all claim ({env}, {model})")
     return matches[0] if matches else None
@@ -146,4 +146,9 @@ def env_default_recipes(env: str) -> list[str]:
         >>> env_default_recipes("torchrl_elm/TargetReach-v0")
         ['target_reach_any_dqn', 'target_reach_any_kpelm']
     """
-    return [r.name for r in recipes() if r.env == env and r.tier == "default"]
+    return [r.name for r in _scored_at_env_defaults(env)]
+
+
+def _scored_at_env_defaults(env: str) -> list[RecipeInfo]:
+    """The tier-"default" recipes of ``env``."""
+    return [r for r in recipes() if r.env == env and r.tier == "default"]
