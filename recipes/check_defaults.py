@@ -8,8 +8,9 @@ Each run is the line a new user types — ``python -m torchrl_elm train --env E 
 --out DIR`` plus ``--set progress=false --set threads=1`` — so a pair with a shipped recipe trains
 that recipe (the CLI says so on stderr) and any other pair the bare ``TrainConfig`` defaults. A
 run passes when its held-out final evaluation reaches the env's threshold. ``--jobs`` runs go at
-once, one core each. Writes ``OUT/results.json`` and prints a Markdown table (seeds passed,
-held-out return, frames and seconds to threshold, what was trained).
+once, one core each. Writes ``OUT/results.json`` (every run) and ``OUT/results.md`` (a Markdown
+table: seeds passed, held-out return, frames and seconds to threshold, what was trained), and
+prints the table.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this checkout's torchrl_elm when run as a script
 
+from torchrl_elm.atomic_files import write_text_atomic  # noqa: E402
 from torchrl_elm.bench.plan import parse_seeds  # noqa: E402
 from torchrl_elm.bench.processes import run_measured  # noqa: E402
 from torchrl_elm.machine import machine_info  # noqa: E402
@@ -84,11 +86,17 @@ def main(argv: list[str] | None = None) -> int:
     work = [(env, model, seed) for seed in parse_seeds(args.seeds) for env, model in pairs]  # seed-major
     with ThreadPoolExecutor(args.jobs) as pool:
         runs = list(pool.map(lambda w: run_pair(*w, args.out, args.resume), work))
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "results.json").write_text(json.dumps({"machine": machine_info(), "command": sys.argv,
-                                                      "runs": runs}, indent=1))
+    write_results(args.out, runs, command=sys.argv)
     print(table(runs))
     return 0
+
+
+def write_results(out: Path, runs: list[dict[str, Any]], command: list[str]) -> None:
+    """``out/results.json`` (the machine, the command, every run) and ``out/results.md`` (its table)."""
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out / "results.json", json.dumps({"machine": machine_info(), "command": command,
+                                                        "runs": runs}, indent=1))
+    write_text_atomic(out / "results.md", table(runs) + "\n")
 
 
 if __name__ == "__main__":

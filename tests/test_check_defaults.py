@@ -1,0 +1,42 @@
+"""recipes/check_defaults.py: a pair's runs scored against the env's threshold, tabled and saved."""
+
+from __future__ import annotations
+
+import json
+
+from tests.scripts import load_recipe_script
+
+script = load_recipe_script("check_defaults")
+
+
+def summary(eval_return: float, solve_frames: int | None, threshold: float = 0.9) -> dict:
+    return {"eval_return_mean": eval_return, "eval_success_rate": eval_return, "threshold": threshold,
+            "solve_frames": solve_frames, "solve_seconds": None if solve_frames is None else solve_frames / 100,
+            "frames": 20000, "train_seconds": 200.0}
+
+
+def test_a_finished_run_is_read_back_on_resume_and_passes_only_at_the_threshold(tmp_path):
+    for seed, (ret, frames) in enumerate([(1.0, 14000), (0.85, None)]):
+        run_dir = tmp_path / "torchrl_elm_Maze-v0_kpelm" / f"s{seed}"
+        run_dir.mkdir(parents=True)
+        (run_dir / "summary.json").write_text(json.dumps(summary(ret, frames)))
+    runs = [script.run_pair("torchrl_elm/Maze-v0", "kpelm", seed, tmp_path, resume=True) for seed in (0, 1)]
+    assert [r["passed"] for r in runs] == [True, False]
+    assert runs[0]["recipe"] is None and runs[0]["solve_frames"] == 14000
+
+
+def test_the_table_counts_passes_errors_and_the_recipe_and_both_files_are_written(tmp_path):
+    def run(seed, ret, frames, recipe="maze_helm"):
+        return {"env": "torchrl_elm/Maze-v0", "model": "helm", "seed": seed, "recipe": recipe,
+                "passed": ret >= 0.9, **summary(ret, frames)}
+
+    runs = [run(0, 1.0, 6000), run(1, 0.8, None), run(2, 1.0, 8000),
+            {"env": "torchrl_elm/Maze-v0", "model": "helm", "seed": 3, "error": "exit code 1"}]
+    bare = [{**run(0, 0.1, None), "model": "kpelm", "recipe": None}]
+    rows = script.table(runs + bare).splitlines()[2:]
+    assert rows == ["| torchrl_elm/Maze-v0 | helm | recipe `maze_helm` | 2/4 (1 failed) | 0.93 | 7,000 / 70.0 |",
+                    "| torchrl_elm/Maze-v0 | kpelm | bare defaults | 0/1 | 0.10 | – |"]
+    script.write_results(tmp_path / "out", runs, command=["check_defaults.py"])
+    saved = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert saved["runs"] == runs and saved["command"] == ["check_defaults.py"] and "cpu" in saved["machine"]
+    assert (tmp_path / "out" / "results.md").read_text() == script.table(runs) + "\n"
