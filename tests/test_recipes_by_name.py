@@ -49,7 +49,7 @@ def test_a_pair_without_a_recipe_trains_the_defaults_and_names_the_envs_recipes(
                  "--set", "model_kwargs.helm.hidden_sizes=[16]", "--set", "model_kwargs.helm.num_features=32"]) == 0
     err = capsys.readouterr().err
     assert ("no recipe trains chelm on torchrl_elm/Maze-v0, so this trains the bare defaults; the env's recipes "
-            "at its defaults: maze_dqn, maze_elm, maze_helm, maze_lrf") in err
+            "at its defaults: maze_dqn, maze_elm, maze_helm, maze_kpelm, maze_lrf") in err
     resolved = yaml.safe_load((out / "config.yaml").read_text())
     assert resolved["eval_first"] is None and resolved["stop_on_solve"] is False
 
