@@ -14,6 +14,7 @@ import numpy as np
 import torch
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from tensordict.nn import TensorDictSequential
+from tensordict.utils import NestedKey
 from torchrl.data import Categorical, OneHot, Unbounded
 from torchrl.envs import (
     CatFrames,
@@ -177,6 +178,29 @@ def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1, evaluation: bool
     env.append_transform(Compose(*transforms))
     env.set_seed(seed)
     return env
+
+
+def byte_image_keys(env: EnvBase) -> list[NestedKey]:
+    """The keys of a transition whose images ``ToTensorImage`` made from bytes: each key and its ``("next", key)``.
+
+    Their values lie in ``[0, 1]`` (GrayScale, Resize and CatFrames after it keep them there), so a
+    replay may store them as bytes (:func:`~torchrl_elm.replay_storage.pixels_as_bytes`).
+
+    Examples:
+        >>> from torchrl_elm.config import load_config
+        >>> byte_image_keys(make_env(load_config(env="torchrl_elm/Maze-v0"), seed=0))
+        ['pixels', ('next', 'pixels')]
+        >>> byte_image_keys(make_env(load_config(env="CartPole-v1"), seed=0))
+        []
+    """
+    pending, keys = [env.transform] if isinstance(env, TransformedEnv) else [], []
+    while pending:
+        transform = pending.pop()
+        if isinstance(transform, Compose):
+            pending.extend(transform.transforms)
+        elif isinstance(transform, ToTensorImage):
+            keys += [k for key in transform.out_keys for k in (key, ("next", key))]
+    return keys
 
 
 def make_eval_env(cfg: TrainConfig, seeds: list[int]) -> TransformedEnv:

@@ -17,8 +17,8 @@ from torchrl_elm.divergence import Diverged
 from torchrl_elm.errors import NumericalFailure
 from torchrl_elm.learners.saved_agent import SavedAgent
 from torchrl_elm.n_step import NStepReturns
-from torchrl_elm.pipeline import DQNAgent, make_agent
-from torchrl_elm.replay_storage import make_storage
+from torchrl_elm.pipeline import DQNAgent, byte_image_keys, make_agent
+from torchrl_elm.replay_storage import make_storage, pixels_as_bytes
 
 
 class GradientLearner(SavedAgent):
@@ -27,7 +27,8 @@ class GradientLearner(SavedAgent):
     After every batch, ``updates_per_batch`` gradient steps: a uniform sample of ``batch_size``
     transitions from the replay, ``DQNLoss``, backward, gradient-norm clip, Adam, then the target
     updater (``HardUpdate`` every ``target_update_interval`` steps, or ``SoftUpdate`` with
-    ``target_tau``). The replay holds the transformed observations the network reads.
+    ``target_tau``). The replay holds the transformed observations the network reads, images as
+    bytes (:func:`~torchrl_elm.replay_storage.pixels_as_bytes`: a quarter of the memory).
 
     Examples:
         >>> from torchrl_elm.config import load_config
@@ -53,7 +54,9 @@ class GradientLearner(SavedAgent):
         else:
             # HardUpdate copies on the step after ``value_network_update_interval`` steps without a copy
             self.target = HardUpdate(loss, value_network_update_interval=cfg.target_update_interval - 1)
-        self.buffer = TensorDictReplayBuffer(storage=make_storage(cfg), batch_size=cfg.batch_size)
+        image_keys = byte_image_keys(env)
+        self.buffer = TensorDictReplayBuffer(storage=make_storage(cfg), batch_size=cfg.batch_size,
+                                             transform=pixels_as_bytes(image_keys) if image_keys else None)
         self.n_step = NStepReturns(gamma=cfg.gamma, n_steps=cfg.n_steps)
         self.steps = 0
 
