@@ -7,8 +7,8 @@ import pytest
 from torchrl_elm import models
 from torchrl_elm.cli import _parser
 from torchrl_elm.config import ConfigError, load_config
-from torchrl_elm.modules import RandomFeatures
-from torchrl_elm.pipeline import make_agent, make_env
+from torchrl_elm.modules import RandomFeatures, Standardized
+from torchrl_elm.pipeline import make_agent, make_encoder, make_env
 
 
 @pytest.fixture
@@ -40,3 +40,12 @@ def test_image_only_models_reject_vector_observations():
     cfg = load_config(env="CartPole-v1", model="lrf")
     with pytest.raises(ConfigError, match="needs image observations"):
         make_agent(cfg, make_env(cfg, seed=0))
+
+
+@pytest.mark.parametrize("model,standardize,wrapped", [
+    ("helm", None, True), ("kpelm", None, False), ("kpelm", True, True), ("helm", False, False)])
+def test_inputs_are_standardised_by_the_models_default_unless_the_config_says(model, standardize, wrapped):
+    cfg = load_config(env="torchrl_elm/Maze-v0", model=model, standardize=standardize,
+                      overrides=["model_kwargs.num_features=16"])
+    encoder = make_encoder(cfg, (3, 32, 32), "pixels")
+    assert isinstance(encoder, Standardized) is wrapped

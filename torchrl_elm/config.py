@@ -70,8 +70,10 @@ class TrainConfig:
     model_kwargs: dict[str, Any] = field(default_factory=dict)
     """Constructor arguments of the encoder, or of the DQN's network (``channels``, ``kernel_sizes``,
     ``strides``, ``hidden``), overriding the per-model defaults."""
-    standardize: bool = True
-    """Standardise every input element (pixel or state entry) by the warm-up frames' mean and std."""
+    standardize: bool | None = None
+    """Standardise every input element (pixel or state entry) by the warm-up frames' mean and std;
+    None: the model's default (:attr:`~torchrl_elm.models.ModelSpec.standardize`: yes for every
+    model but ``kpelm``)."""
     encoder_fit_frames: int = 4000
     """Random frames the learned encoders (helm, chelm) are fitted on before Q-learning (at most
     ``init_random_frames`` are collected; 1,000 left H-ELM's autoencoders too poor on the maze)."""

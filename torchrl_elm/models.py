@@ -42,6 +42,9 @@ class ModelSpec:
         image_only: whether it needs ``(C, H, W)`` observations.
         gradient: a value network trained by gradient descent (the DQN baseline): ``build`` then
             takes ``num_actions`` and returns the Q-network, not a feature module.
+        standardize: whether its inputs are standardised per element when ``TrainConfig.standardize``
+            is left unset (KP-ELM's are not: it z-scores each image itself, and a per-pixel scale
+            would weigh a colour by how rarely an object covers that pixel, moving the keypoints).
     """
 
     name: str
@@ -50,6 +53,7 @@ class ModelSpec:
     defaults: dict[str, Any] = field(default_factory=dict)
     image_only: bool = False
     gradient: bool = False
+    standardize: bool = True
 
 
 MODELS: dict[str, ModelSpec] = {}
@@ -100,6 +104,7 @@ register_model(ModelSpec("lrf", "LRF-ELM: random orthogonal conv filters + squar
 register_model(ModelSpec(
     "kpelm", "KP-ELM: random colour filters' spatial soft-argmax keypoints + a random cosine layer", KeypointELM,
     {"num_maps": 16, "filter_size": 1, "temperature": 0.3, "num_features": 2048, "input_scale": 1.0}, image_only=True,
+    standardize=False,
 ))
 register_model(ModelSpec(
     "chelm", "CH-ELM: a frozen CNN trunk (random, pre-trained, or a DQN run's) + H-ELM", _build_chelm,

@@ -212,14 +212,27 @@ def make_eval_env(cfg: TrainConfig, seeds: list[int]) -> TransformedEnv:
     return make_env(cfg, seed=seeds[0], num_envs=len(seeds) if batched else 1, evaluation=True)
 
 
+def standardizes(cfg: TrainConfig) -> bool:
+    """Whether the encoder's input is standardised: ``cfg.standardize``, or when unset the model's default.
+
+    Examples:
+        >>> from torchrl_elm.config import load_config
+        >>> standardizes(load_config(model="helm")), standardizes(load_config(model="kpelm"))
+        (True, False)
+        >>> standardizes(load_config(model="kpelm", standardize=True))
+        True
+    """
+    return MODELS[cfg.model].standardize if cfg.standardize is None else cfg.standardize
+
+
 def make_encoder(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:
-    """The configured feature module (``Standardized`` when ``cfg.standardize``), ``key`` → ``hidden``."""
+    """The configured feature module (``Standardized`` when :func:`standardizes`), ``key`` → ``hidden``."""
     trunk = cfg.model_kwargs.get("trunk")
-    if cfg.standardize and cfg.model == "chelm" and isinstance(trunk, str) and Path(trunk).is_dir():
+    if standardizes(cfg) and cfg.model == "chelm" and isinstance(trunk, str) and Path(trunk).is_dir():
         raise ConfigError(f"model_kwargs.trunk={trunk!r} is a DQN run, whose convs read raw [0, 1] pixels: "
                           "set standardize: false")
     encoder = _make_model(cfg, in_shape, key)
-    return Standardized(encoder) if cfg.standardize else encoder
+    return Standardized(encoder) if standardizes(cfg) else encoder
 
 
 def _make_model(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:

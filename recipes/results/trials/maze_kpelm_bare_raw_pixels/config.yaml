@@ -1,0 +1,3 @@
+env: torchrl_elm/Maze-v0
+model: kpelm
+standardize: false
