@@ -33,12 +33,6 @@ from torchrl_elm.recipes import recipe_path  # noqa: E402
 from torchrl_elm.replay_storage import make_storage  # noqa: E402
 
 
-def stored_bytes(buffer: TensorDictReplayBuffer) -> float:
-    """Bytes per stored transition, every leaf of the storage counted."""
-    rows = buffer.storage[: len(buffer)]
-    return sum(v.numel() * v.element_size() for v in rows.values(True, True)) / len(buffer)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--recipe", default="target_reach_any_dqn")
@@ -65,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
             start = time.perf_counter()
             learner.update()
             step_ms[name].append((time.perf_counter() - start) / args.steps * 1e3)
-    rows = {name: {"bytes_per_transition": stored_bytes(replay), "gradient_step_ms": step_ms[name],
+    rows = {name: {"bytes_per_transition": replay.storage[: len(replay)].bytes() / len(replay), "gradient_step_ms": step_ms[name],
                    "median_gradient_step_ms": statistics.median(step_ms[name])} for name, replay in replays.items()}
     for name, row in rows.items():
         print(f"{args.recipe} at {cfg.image_size} px, images as {name}: {row['bytes_per_transition'] / 1e3:.1f} kB "

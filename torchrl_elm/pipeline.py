@@ -27,6 +27,7 @@ from torchrl.envs import (
     SerialEnv,
     StepCounter,
     ToTensorImage,
+    Transform,
     TransformedEnv,
 )
 from torchrl.envs.libs.gym import default_info_dict_reader
@@ -193,14 +194,15 @@ def byte_image_keys(env: EnvBase) -> list[NestedKey]:
         >>> byte_image_keys(make_env(load_config(env="CartPole-v1"), seed=0))
         []
     """
-    pending, keys = [env.transform] if isinstance(env, TransformedEnv) else [], []
-    while pending:
-        transform = pending.pop()
-        if isinstance(transform, Compose):
-            pending.extend(transform.transforms)
-        elif isinstance(transform, ToTensorImage):
-            keys += [k for key in transform.out_keys for k in (key, ("next", key))]
-    return keys
+    transforms = flat_transforms(env.transform) if isinstance(env, TransformedEnv) else []
+    return [k for t in transforms if isinstance(t, ToTensorImage) for key in t.out_keys for k in (key, ("next", key))]
+
+
+def flat_transforms(transform: Transform) -> list[Transform]:
+    """``transform`` and the transforms of every ``Compose`` inside it, in the order they apply."""
+    if isinstance(transform, Compose):
+        return [t for inner in transform.transforms for t in flat_transforms(inner)]
+    return [transform]
 
 
 def make_eval_env(cfg: TrainConfig, seeds: list[int]) -> TransformedEnv:
@@ -227,12 +229,12 @@ def standardizes(cfg: TrainConfig) -> bool:
 
 def make_encoder(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:
     """The configured feature module (``Standardized`` when :func:`standardizes`), ``key`` → ``hidden``."""
-    trunk = cfg.model_kwargs.get("trunk")
-    if standardizes(cfg) and cfg.model == "chelm" and isinstance(trunk, str) and Path(trunk).is_dir():
+    trunk, standardize = cfg.model_kwargs.get("trunk"), standardizes(cfg)
+    if standardize and cfg.model == "chelm" and isinstance(trunk, str) and Path(trunk).is_dir():
         raise ConfigError(f"model_kwargs.trunk={trunk!r} is a DQN run, whose convs read raw [0, 1] pixels: "
                           "set standardize: false")
     encoder = _make_model(cfg, in_shape, key)
-    return Standardized(encoder) if standardizes(cfg) else encoder
+    return Standardized(encoder) if standardize else encoder
 
 
 def _make_model(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:

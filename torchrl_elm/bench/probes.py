@@ -28,21 +28,15 @@ import gymnasium
 import numpy as np
 import torch
 from tensordict import TensorDict
-from torchrl.envs import CatFrames, Compose, EnvBase, ObservationTransform, Transform
+from torchrl.envs import CatFrames, EnvBase, ObservationTransform
 
 from torchrl_elm.agent_io import load_agent
-from torchrl_elm.pipeline import make_env
+from torchrl_elm.pipeline import flat_transforms, make_env
 
 LATENCY_CALLS = 200
 ORACLE_STATES = 200
 ORACLE_SEED = 12345
 """Seed of the oracle's state sampler: the same states for every run of a task."""
-
-
-def _flat(transform: Transform) -> list[Transform]:
-    if isinstance(transform, Compose):
-        return [t for inner in transform.transforms for t in _flat(inner)]
-    return [transform]
 
 
 def transform_observations(env: EnvBase, raw: np.ndarray, key: str) -> torch.Tensor:
@@ -56,7 +50,7 @@ def transform_observations(env: EnvBase, raw: np.ndarray, key: str) -> torch.Ten
         key: the observation key the agent reads.
     """
     td = TensorDict({key: torch.as_tensor(raw)}, batch_size=[len(raw)])
-    for transform in _flat(env.transform):
+    for transform in flat_transforms(env.transform):
         if not isinstance(transform, ObservationTransform) or key not in transform.in_keys:
             continue
         if isinstance(transform, CatFrames):
