@@ -126,6 +126,23 @@ def test_render_rewrites_md_and_png_from_results_json_alone(bench, tmp_path, cap
     assert capsys.readouterr().out.split() == [str(copy / "results.md"), str(copy / "curves.png")]
 
 
+def test_render_probes_the_finished_runs_a_stopped_bench_left_unprobed(bench, tmp_path, capsys):
+    out, _ = bench
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    results = json.loads((copy / "results.json").read_text())
+    probed = {r["recipe"]: r["probe"] for r in results["runs"]}
+    results["runs"][1]["probe"] = None  # maze_elm: as if the bench had been stopped before its probes
+    (copy / "results.json").write_text(json.dumps(results))
+    assert main(["bench", "--render", str(copy)]) == 0
+    after = {r["recipe"]: r["probe"] for r in json.loads((copy / "results.json").read_text())["runs"]}
+    assert after["cartpole_elm"] == probed["cartpole_elm"]  # a run with its probe is not probed again
+    assert set(after["maze_elm"]) == PROBE_KEYS and after["maze_elm"]["q_rmse"] == probed["maze_elm"]["q_rmse"]
+    captured = capsys.readouterr()
+    assert captured.err.strip().splitlines()[-1] == f"probed {results['runs'][1]['out']}"
+    assert captured.out.split() == [str(copy / "results.md"), str(copy / "curves.png")]
+
+
 def test_resume_reruns_only_the_run_that_is_missing(bench, configs, tmp_path, capsys):
     out, _ = bench
     copy = tmp_path / "b"

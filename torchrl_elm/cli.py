@@ -135,7 +135,8 @@ def _add_bench(sub) -> None:
     bench.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="config override for every run (the common protocol), e.g. --set frames=20000")
     bench.add_argument("--render", metavar="OUT", help="only rewrite OUT/results.md and OUT/curves.png from "
-                                                       "OUT/results.json (runs nothing)")
+                                                       "OUT/results.json (trains nothing; probes finished runs "
+                                                       "that have no probe, as a stopped benchmark leaves them)")
 
 
 _RESUME_ALONE = ("env", "from_pixels", "obs_key", "preset", "model", "frames", "seed", "num_envs", "collectors",
@@ -248,12 +249,14 @@ def _plot(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from torchrl_elm.bench.plan import load_recipe, parse_list, parse_seeds, task_recipes
     from torchrl_elm.bench.report import render
-    from torchrl_elm.bench.runner import BenchSpec, run_bench
+    from torchrl_elm.bench.runner import BenchSpec, probe_missing, run_bench
 
     if args.render is not None:
         given = [f"--{n}" for n in ("task", "models", "recipes", "tier", "out") if getattr(args, n) is not None]
         if given or args.resume or args.overrides:
             raise ConfigError(f"--render only re-renders an existing benchmark: drop {', '.join(given) or '--resume/--set'}")
+        for folder in probe_missing(args.render):
+            print(f"probed {folder}", file=sys.stderr)
         for path in render(args.render):
             if path is not None:
                 print(path)

@@ -244,7 +244,13 @@ def _check_type(name: str, value: Any, hint: Any) -> Any:
     if args and type(None) in args:  # Optional[X]
         if value is None or (isinstance(value, str) and value.lower() in ("none", "null")):
             return None
-        return _check_type(name, value, next(a for a in args if a is not type(None)))
+        try:
+            return _check_type(name, value, next(a for a in args if a is not type(None)))
+        except ConfigError as err:  # "standardize must be true or false or null, got 'maybe'"
+            message = str(err)
+            if message.startswith(f"{name} must be "):  # not an item's error, "tags[0] must be ..."
+                message = message.replace(", got ", " or null, got ", 1)
+            raise ConfigError(message) from None
     if hint is bool:
         if isinstance(value, bool):
             return value

@@ -128,7 +128,7 @@ def test_ridge_nan_in_the_library_is_a_value_error():
 
 
 def test_a_config_field_rejected_through_the_python_api():
-    with pytest.raises(ConfigError, match="threshold must be a finite number, got inf"):
+    with pytest.raises(ConfigError, match="threshold must be a finite number or null, got inf"):
         load_config(threshold=float("inf"))
 
 

@@ -6,7 +6,8 @@ rewritten atomically, so a killed benchmark loses at most the runs in flight; ``
 then skips runs whose folder holds a finished ``summary.json`` (keeping their record), continues
 a killed run's ``.s<seed>.partial`` with ``train --resume``, and starts the rest. Once every run
 is done, each finished run's checkpoint is probed (:mod:`torchrl_elm.bench.probes`) with nothing
-else running, so latencies are not measured under the training load.
+else running, so latencies are not measured under the training load; :func:`probe_missing` probes
+the finished runs of a benchmark that was stopped before that.
 
 Examples:
     >>> from torchrl_elm.bench.plan import load_recipe
@@ -215,12 +216,39 @@ def run_bench(spec: BenchSpec, *, on_run: Callable[[str], None] | None = None) -
             for future in futures:
                 future.cancel()
             raise
-    for record in _order(records, plan):
-        if record["status"] == "finished" and record["probe"] is None:
-            record["probe"] = _probe(record)
     results["runs"] = _order(records, plan)
+    _probe_unprobed(results["runs"])
     _write(out, results)
     return results
+
+
+def probe_missing(out: str | Path) -> list[str]:
+    """Probes the finished runs in ``out/results.json`` that have no probe yet, and rewrites it.
+
+    A benchmark stopped before its end (Ctrl-C, a killed job) has probed nothing: this gives its
+    finished runs their Q* error, latency and memory figures, with nothing else running.
+
+    Returns:
+        The folders of the runs probed now (empty when every finished run had its probe).
+
+    Example:
+        >>> probe_missing("results/bench-maze")  # doctest: +SKIP
+        ['results/bench-maze/runs/maze_dqn/s0']
+    """
+    results = load_results(out)
+    probed = _probe_unprobed(results["runs"])
+    if probed:
+        _write(Path(out), results)
+    return probed
+
+
+def _probe_unprobed(runs: list[dict[str, Any]]) -> list[str]:
+    probed = []
+    for record in runs:
+        if record["status"] == "finished" and record["probe"] is None:
+            record["probe"] = _probe(record)
+            probed.append(record["out"])
+    return probed
 
 
 def _probe(record: dict[str, Any]) -> dict[str, Any]:
