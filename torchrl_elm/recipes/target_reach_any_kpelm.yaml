@@ -8,12 +8,14 @@
 # 1e-3 (1e-4 diverged), γ 0.95 (0.8 leaves far states' values too small to order), 80,000 frames
 # (recipes/README.md, Full difficulty). The cosine layer's input scale 2 and advantage learning 0.5
 # (the action gap one step from the goal, where most failures are): 4/5 seeds in the bench against
-# 3/5, held out on 100 episodes 0.85 on average against 0.76 with neither.
+# 3/5, held out on 100 episodes 0.85 on average against 0.76 with neither. Soft-argmax temperature
+# 1.0 (was 0.3): smoother keypoints fit the exact Q* with 88.6% optimal actions against 86.3%, and
+# held out on 100 episodes 0.89 on average against 0.85 (seeds 0-4, recipes/results/trials/).
 env: torchrl_elm/TargetReach-v0
 env_kwargs: {}
 image_size: 32
 model: kpelm
-model_kwargs: {num_maps: 16, filter_size: 1, temperature: 0.3, num_features: 1024, input_scale: 2.0}
+model_kwargs: {num_maps: 16, filter_size: 1, temperature: 1.0, num_features: 1024, input_scale: 2.0}
 advantage_learning: 0.5
 standardize: false  # per-pixel standardisation rescales colours by how often a pixel is covered
 ridge: 1.0e-3
