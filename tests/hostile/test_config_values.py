@@ -45,7 +45,7 @@ CASES = [
     (["--set", "frames.x=1"], "frames is not a mapping; cannot set 'frames.x'"),
     (["--set", "stop_streak=0"], "stop_streak must be >= 1, got 0"),
     (["--set", "eval_fresh_seeds=maybe"], "eval_fresh_seeds must be true or false, got 'maybe'"),
-    (["--set", "standardize=maybe"], "standardize must be true or false or null, got 'maybe'"),  # null: the model's
+    (["--set", "standardize=maybe"], "standardize must be true or false or null, got 'maybe'"),
     (["--set", "solve_sample_size=0"], "solve_sample_size must be >= 1, got 0"),
     (["--set", "bellman_iterations=0"], "bellman_iterations must be >= 1, got 0"),
     (["--set", "frame_stack=0"], "frame_stack must be >= 1, got 0"),
