@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import unittest.mock
 
 import torch
 
@@ -64,6 +65,10 @@ def check_frozen_contract(make, in_shape, fit=None) -> None:
     torch.testing.assert_close(m.encode(x[0, 1]), out[0, 1], rtol=1e-5, atol=1e-5)
     torch.testing.assert_close(m.encode(x.reshape(6, *in_shape)), out.reshape(6, n_out))
     assert torch.isfinite(out).all()
+
+    # a batch larger than ENCODE_CHUNK_ROWS is encoded in chunks, to the same rows
+    with unittest.mock.patch("torchrl_elm.modules.base.ENCODE_CHUNK_ROWS", 4):
+        torch.testing.assert_close(m.encode(x), out)
 
     # uint8 == float / 255
     xu = torch.randint(0, 256, (4, *in_shape), generator=gen, dtype=torch.uint8)

@@ -11,6 +11,10 @@ from tensordict.nn import TensorDictModuleBase
 from tensordict.utils import NestedKey
 from torch import Tensor
 
+ENCODE_CHUNK_ROWS = 2048
+"""Rows encoded at a time: bounds an encoder's intermediate maps (a conv layer's, say) whatever the
+batch size, at no cost to batches of a collector's size."""
+
 
 def as_float_input(x: Tensor, *, name: str = "input") -> Tensor:
     """Returns ``x`` as a float tensor; uint8 images are mapped to ``[0, 1]``.
@@ -82,9 +86,14 @@ class FeatureModule(TensorDictModuleBase):
                 f"got input of shape {tuple(x.shape)}"
             )
         batch = x.shape[: x.ndim - k]
-        flat = x.reshape(math.prod(batch), *self.in_shape)
-        out = self._encode_flat(flat)
+        out = self._encode_rows(x.reshape(math.prod(batch), *self.in_shape))
         return out.reshape(*batch, out.shape[-1])
+
+    def _encode_rows(self, flat: Tensor) -> Tensor:
+        """:meth:`_encode_flat` on ``(N, *in_shape)``, :data:`ENCODE_CHUNK_ROWS` rows at a time."""
+        if flat.shape[0] <= ENCODE_CHUNK_ROWS:
+            return self._encode_flat(flat)
+        return torch.cat([self._encode_flat(rows) for rows in flat.split(ENCODE_CHUNK_ROWS)])
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         tensordict.set(self.out_keys[0], self.encode(tensordict.get(self.in_keys[0])))

@@ -174,5 +174,5 @@ class KeypointELM(FeatureModule):
             ValueError: on a wrong trailing shape, NaN/inf values or fewer than 2 samples.
         """
         like = self.keypoints.weight
-        self.cosine.fit_([self.keypoints._encode_flat(flat_fit_batch(self, b, like=like)) for b in iter_batches(data)])
+        self.cosine.fit_([self.keypoints._encode_rows(flat_fit_batch(self, b, like=like)) for b in iter_batches(data)])
         return self
