@@ -85,10 +85,12 @@ class TrainConfig:
     gamma: float = 0.95
     """Discount factor (0 for bandit-like tasks)."""
     double_dqn: bool = False
-    """Double-Q targets."""
+    """Double-Q targets (``model: dqn``; the ELM models sync their target head after every solve,
+    so there the online and target heads agree and it is an error)."""
     advantage_learning: float = 0.0
     """α in [0, 1) of advantage learning for the ELM models: each fitted-Q target loses
-    α·(max_b Q(s, b) − Q(s, a)), widening the action gap (Bellemare et al. 2016). 0: Q-learning."""
+    α·(max_b Q(s, b) − Q(s, a)), widening the action gap (Bellemare et al. 2016). 0: Q-learning
+    (the only value ``model: dqn`` takes)."""
     n_steps: int = 1
     """n-step returns: each stored transition sums the next ``n_steps`` rewards and bootstraps
     from the state ``n_steps`` on (fewer where the episode or the batch ends), for every model
@@ -298,6 +300,7 @@ def validate(cfg: TrainConfig) -> None:
         close = difflib.get_close_matches(cfg.model, list(MODELS), n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
         raise ConfigError(f"model must be one of {list(MODELS)}, got {cfg.model!r}{hint}")
+    _check_model_specific(cfg)
     positive = ("image_size", "frame_stack", "frames", "frames_per_batch", "num_envs", "collectors",
                 "buffer_size", "eps_frames", "eval_interval", "eval_episodes", "bellman_iterations", "stop_streak",
                 "batch_size", "updates_per_batch", "target_update_interval", "n_steps")
@@ -355,6 +358,17 @@ def validate(cfg: TrainConfig) -> None:
         _check_wrapper_entry(f"env_wrappers[{i}]", entry)
     if cfg.replay_dir is not None:
         _check_replay_dir(cfg)
+
+
+def _check_model_specific(cfg: TrainConfig) -> None:
+    """A setting one kind of model would silently ignore is an error for the other kind."""
+    if MODELS[cfg.model].gradient:
+        if cfg.advantage_learning:
+            raise ConfigError(f"advantage_learning={cfg.advantage_learning!r} is for the ELM models, got model "
+                              f"{cfg.model!r} (TorchRL's DQNLoss has no advantage-learning term): set it to 0")
+    elif cfg.double_dqn:
+        raise ConfigError(f"double_dqn is for model 'dqn', got it with model {cfg.model!r}: the closed-form models "
+                          "sync their target head after every solve, so double-Q targets equal the plain ones")
 
 
 def _check_replay_dir(cfg: TrainConfig) -> None:

@@ -51,6 +51,8 @@ CASES = [
     (["--set", "frame_stack=0"], "frame_stack must be >= 1, got 0"),
     (["--set", "n_steps=0"], "n_steps must be >= 1, got 0"),
     (["--set", "advantage_learning=1"], "advantage_learning must be in [0, 1), got 1.0"),
+    (["--set", "double_dqn=true"], "double_dqn is for model 'dqn', got it with model 'elm'"),
+    (["--model", "dqn", "--set", "advantage_learning=0.5"], "advantage_learning=0.5 is for the ELM models, got model 'dqn'"),
     (["--set", "n_steps=41"], "n_steps=41 must be <= the steps each env takes per batch (frames_per_batch / 1 = 40)"),
     (["--set", "init_random_frames=5000"], "frames=120 leaves no frames after the 5000 warm-up frames"),
     (["--set", "model_kwargs.num_features=0"], "num_features must be a positive int, got 0"),
