@@ -1,0 +1,13 @@
+# Tier "default" with KP-ELM: slide_puzzle_depth10_helm's curriculum and protocol (scrambles of 1 to
+# 10 moves, scored at 10), keypoints of 32 random 5x5 filters (soft-argmax temperature 1.0: where
+# each tile's digit pattern is) and 4,096 cosine units at input scale 2, raw pixels, ridge 1e-3.
+# These keypoints fit the exact Q* with 100% optimal actions at every distance from the goal
+# (recipes/probe_q_star.py, 20,000 states; 16 colour filters at temperature 0.3: 94%, and 29% of
+# the states 3-4 moves out). Seed 0, 40,000 frames, held-out success at depth 10: 0.1 with 1,024
+# units and ridge 1e-4 (Q drifted to 3, above any return), 0.45 with ridge 1e-3, 0.7 with 2,048
+# units (0.85 after 80,000 frames, periodic 0.65-0.9 from 40,000 on), 0.95 with 4,096.
+extends: slide_puzzle_depth10_helm
+model: kpelm
+model_kwargs: {num_maps: 32, filter_size: 5, temperature: 1.0, num_features: 4096, input_scale: 2.0}
+standardize: false
+ridge: 1.0e-3
