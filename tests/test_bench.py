@@ -143,6 +143,32 @@ def test_render_probes_the_finished_runs_a_stopped_bench_left_unprobed(bench, tm
     assert captured.out.split() == [str(copy / "results.md"), str(copy / "curves.png")]
 
 
+def test_a_stopped_render_keeps_the_probes_it_had_made(bench, tmp_path, monkeypatch):
+    from torchrl_elm.bench import runner
+
+    out, _ = bench
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    results = json.loads((copy / "results.json").read_text())
+    for run in results["runs"][:2]:
+        run["probe"] = None
+    (copy / "results.json").write_text(json.dumps(results))
+    made = []
+
+    def probe_then_stop(folder):
+        if made:
+            raise KeyboardInterrupt  # Ctrl-C during the second probe
+        made.append(folder)
+        return {"q_rmse": 0.5}
+
+    monkeypatch.setattr(runner, "probe_checkpoint", probe_then_stop)
+    with pytest.raises(KeyboardInterrupt):
+        runner.probe_missing(copy)
+    after = json.loads((copy / "results.json").read_text())["runs"]
+    assert made == [results["runs"][0]["out"]]
+    assert after[0]["probe"] == {"q_rmse": 0.5} and after[1]["probe"] is None
+
+
 def test_resume_reruns_only_the_run_that_is_missing(bench, configs, tmp_path, capsys):
     out, _ = bench
     copy = tmp_path / "b"

@@ -255,8 +255,7 @@ def _bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
         given = [f"--{n}" for n in ("task", "models", "recipes", "tier", "out") if getattr(args, n) is not None]
         if given or args.resume or args.overrides:
             raise ConfigError(f"--render only re-renders an existing benchmark: drop {', '.join(given) or '--resume/--set'}")
-        for folder in probe_missing(args.render):
-            print(f"probed {folder}", file=sys.stderr)
+        probe_missing(args.render, on_probe=lambda folder: print(f"probed {folder}", file=sys.stderr, flush=True))
         for path in render(args.render):
             if path is not None:
                 print(path)

@@ -217,16 +217,18 @@ def run_bench(spec: BenchSpec, *, on_run: Callable[[str], None] | None = None) -
                 future.cancel()
             raise
     results["runs"] = _order(records, plan)
-    _probe_unprobed(results["runs"])
+    _probe_unprobed(out, results)
     _write(out, results)
     return results
 
 
-def probe_missing(out: str | Path) -> list[str]:
-    """Probes the finished runs in ``out/results.json`` that have no probe yet, and rewrites it.
+def probe_missing(out: str | Path, *, on_probe: Callable[[str], None] | None = None) -> list[str]:
+    """Probes the finished runs in ``out/results.json`` that have no probe yet, rewriting it after each.
 
     A benchmark stopped before its end (Ctrl-C, a killed job) has probed nothing: this gives its
-    finished runs their Q* error, latency and memory figures, with nothing else running.
+    finished runs their Q* error, latency and memory figures, with nothing else running. Each
+    probe is in ``results.json`` as soon as it is done (and ``on_probe(folder)`` is called), so
+    stopping this loses none of those already made.
 
     Returns:
         The folders of the runs probed now (empty when every finished run had its probe).
@@ -235,19 +237,18 @@ def probe_missing(out: str | Path) -> list[str]:
         >>> probe_missing("results/bench-maze")  # doctest: +SKIP
         ['results/bench-maze/runs/maze_dqn/s0']
     """
-    results = load_results(out)
-    probed = _probe_unprobed(results["runs"])
-    if probed:
-        _write(Path(out), results)
-    return probed
+    return _probe_unprobed(Path(out), load_results(out), on_probe)
 
 
-def _probe_unprobed(runs: list[dict[str, Any]]) -> list[str]:
+def _probe_unprobed(out: Path, results: dict[str, Any], on_probe: Callable[[str], None] | None = None) -> list[str]:
     probed = []
-    for record in runs:
+    for record in results["runs"]:
         if record["status"] == "finished" and record["probe"] is None:
             record["probe"] = _probe(record)
+            _write(out, results)
             probed.append(record["out"])
+            if on_probe is not None:
+                on_probe(record["out"])
     return probed
 
 
