@@ -103,7 +103,7 @@ register_model(ModelSpec("lrf", "LRF-ELM: random orthogonal conv filters + squar
                          {"num_maps": 8, "filter_size": 5, "pool_size": 3, "pool_stride": 4}, image_only=True))
 register_model(ModelSpec(
     "kpelm", "KP-ELM: random colour filters' spatial soft-argmax keypoints + a random cosine layer", KeypointELM,
-    {"num_maps": 16, "filter_size": 1, "temperature": 0.3, "num_features": 2048, "input_scale": 1.0}, image_only=True,
+    {"num_maps": 16, "filter_size": 1, "temperature": 1.0, "num_features": 2048, "input_scale": 1.0}, image_only=True,
     standardize=False,
 ))
 register_model(ModelSpec(
