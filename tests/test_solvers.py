@@ -1,4 +1,4 @@
-"""RidgeFactor: every solver path against torch.linalg, including the Cholesky → eigh fallback."""
+"""RidgeFactor: every solver path against torch.linalg, including the Cholesky → eigh fallback; KernelRidgeFactor against it."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import logging
 import pytest
 import torch
 
-from torchrl_elm.solvers import RidgeFactor, solve_normal_equations
+from torchrl_elm.solvers import KernelRidgeFactor, RidgeFactor, solve_normal_equations
 
 f64 = torch.float64
 
@@ -53,3 +53,23 @@ def test_a_system_cholesky_cannot_factor_falls_back_to_eigh_alone(caplog):
     torch.testing.assert_close(out[good], torch.linalg.solve(gram[good] + torch.diag(penalty), rhs[good]))
     # eigh keeps only eigenvalues above the cut-off: none of -I + 1e-4 I, so the solution is 0
     torch.testing.assert_close(out[1], torch.zeros(8, 2, dtype=f64))
+
+
+@pytest.mark.parametrize("with_prior", [False, True])
+def test_kernel_form_equals_the_gram_factor_for_systems_of_unequal_row_counts(with_prior):
+    g = torch.Generator().manual_seed(3)
+    rows = [torch.randn(n, 12, generator=g, dtype=f64) for n in (2, 5, 0)]  # one system without rows
+    penalty = torch.rand(12, generator=g, dtype=f64) + 0.05
+    rhs = torch.randn(3, 12, 2, generator=g, dtype=f64)
+    prior = torch.randn(3, 12, 2, generator=g, dtype=f64) if with_prior else None
+    gram = torch.stack([r.T @ r for r in rows])
+    expected = RidgeFactor(gram, penalty).solve(rhs, prior)
+    torch.testing.assert_close(KernelRidgeFactor(rows, penalty).solve(rhs, prior), expected, rtol=1e-10, atol=1e-12)
+
+
+def test_kernel_form_refuses_a_penalty_it_cannot_invert_and_no_systems():
+    rows = [torch.ones(2, 3, dtype=f64)]
+    with pytest.raises(ValueError, match="positive penalty, got minimum 0.0"):
+        KernelRidgeFactor(rows, torch.tensor([1.0, 0.0, 1.0], dtype=f64))
+    with pytest.raises(ValueError, match="at least one system"):
+        KernelRidgeFactor([], torch.ones(3, dtype=f64))

@@ -128,6 +128,58 @@ class RidgeFactor:
         return solution
 
 
+
+class KernelRidgeFactor:
+    """:class:`RidgeFactor`'s ``"cholesky"`` solve of ``RᵀR + diag(d)``, from the rows R themselves.
+
+    Where a system has fewer rows N than features L (the first solves of a Q-learner, each action
+    having been taken a few hundred times), the Woodbury identity
+
+        (RᵀR + D)⁻¹ = D⁻¹ − D⁻¹Rᵀ (I + R D⁻¹ Rᵀ)⁻¹ R D⁻¹
+
+    trades the L×L factorisation (O(L³)) for one of the N×N kernel ``I + R D⁻¹ Rᵀ`` (O(N²L)):
+    the dual form of the regularised ELM (ELM_SPEC §1). The kernel's eigenvalues are ≥ 1, so it
+    always factors. Systems with fewer rows are padded with zero rows, which change nothing.
+    ``solve`` then applies the inverse to any right-hand side in O(NL), as the Bellman rounds of
+    fitted-Q need. The penalty must be positive.
+
+    Args:
+        rows: K tensors ``(N_k, L)``, the (weighted, scaled) rows whose Gram is each system's.
+        penalty: ``(L,)`` positive diagonal ridge.
+
+    Examples:
+        >>> rows = torch.tensor([[1.0, 0.0, 1.0]], dtype=torch.float64)
+        >>> d = torch.full((3,), 0.5, dtype=torch.float64)
+        >>> rhs = torch.ones(1, 3, 1, dtype=torch.float64)
+        >>> KernelRidgeFactor([rows], d).solve(rhs).flatten()
+        tensor([0.4000, 2.0000, 0.4000], dtype=torch.float64)
+        >>> RidgeFactor((rows.T @ rows)[None], d).solve(rhs).flatten()
+        tensor([0.4000, 2.0000, 0.4000], dtype=torch.float64)
+    """
+
+    def __init__(self, rows: list[Tensor], penalty: Tensor) -> None:
+        if not rows:
+            raise ValueError("KernelRidgeFactor needs the rows of at least one system")
+        if not bool((penalty > 0).all()):
+            raise ValueError(f"the kernel form needs a positive penalty, got minimum {float(penalty.min())!r}")
+        width = penalty.shape[0]
+        longest = max(r.shape[0] for r in rows)
+        self.rows = penalty.new_zeros(len(rows), longest, width)
+        for k, r in enumerate(rows):
+            self.rows[k, : r.shape[0]] = r
+        self.penalty = penalty.expand(len(rows), -1)
+        self.scaled_rows = self.rows / penalty  # R D⁻¹
+        kernel = self.scaled_rows @ self.rows.mT
+        kernel.diagonal(dim1=-2, dim2=-1).add_(1.0)
+        self.chol = torch.linalg.cholesky(kernel)
+
+    def solve(self, rhs: Tensor, prior: Tensor | None = None) -> Tensor:
+        """Returns ``X`` of shape ``(K, L, c)``, as :meth:`RidgeFactor.solve` would."""
+        if prior is not None:
+            rhs = rhs + self.penalty[:, :, None] * prior
+        scaled = rhs / self.penalty[:, :, None]  # D⁻¹ b
+        return scaled - self.scaled_rows.mT @ _cholesky_apply(self.chol, self.rows @ scaled)
+
 def _cholesky_apply(chol: Tensor, rhs: Tensor) -> Tensor:
     """``(L Lᵀ)⁻¹ rhs`` by two triangular solves (several times faster than ``cholesky_solve``
     for the few right-hand sides of a Q-head on CPU)."""

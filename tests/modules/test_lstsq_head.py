@@ -330,3 +330,34 @@ def test_predict_equals_the_matrix_product(dtype, bias):
 def test_predict_with_an_explicit_beta():
     head = LstsqHead(in_features=2, out_features=1, bias=False)
     assert torch.equal(head.predict(torch.ones(3, 2), beta=torch.tensor([[1.0], [2.0]])), torch.full((3, 1), 3.0))
+
+
+@pytest.mark.parametrize("per_output, weighted", [(True, False), (True, True), (False, True)])
+def test_rows_factored_in_kernel_form_solve_as_the_gram_does(per_output, weighted):
+    phi = torch.randn(30, 80, dtype=f64)  # ≤ 40 rows per group: the kernel form
+    action = torch.randint(0, 3, (30,)) if per_output else None
+    w = torch.rand(30, dtype=f64) + 0.1 if weighted else None
+    targets = torch.randn(*((30,) if per_output else (30, 3)), dtype=f64)
+    heads = [LstsqHead(in_features=80, out_features=3, per_output=per_output, ridge=1e-2, bias_ridge_ratio=0.3)
+             for _ in range(2)]
+    for head in heads:
+        head.add_rows_(phi, action, w).accumulate(phi, targets, action=action, weight=w, targets_only=True)
+    assert heads[0].factor_from_rows_(phi, action, w)
+    factor = heads[0]._factor
+    assert rel_err(heads[0].solve_().beta, heads[1].solve_().beta) < 1e-10
+    assert heads[0]._factor is factor  # the solve used the kernel factor, not one of the Gram
+    assert rel_err(heads[0].solve_(prior=True).beta, heads[1].solve_(prior=True).beta) < 1e-10
+
+
+def test_kernel_form_only_where_it_pays_and_only_for_the_gram_s_own_rows():
+    phi, action = torch.randn(30, 20, dtype=f64), torch.zeros(30, dtype=torch.long)
+    head = LstsqHead(in_features=20, out_features=2, per_output=True).add_rows_(phi, action)
+    assert head.kernel_row_limit == 10  # half of the 21 columns with the bias
+    assert not head.factor_from_rows_(phi, action)  # 30 rows in one group: the Gram is cheaper
+    assert head._factor is None
+    few = LstsqHead(in_features=20, out_features=2, per_output=True).add_rows_(phi[:8], action[:8])
+    with pytest.raises(ValueError, match=r"the rows weigh \[6.0, 0.0\] per group but the Gram holds \[8.0, 0.0\]"):
+        few.factor_from_rows_(phi[:6], action[:6])
+    for kwargs in ({"solver": "eigh"}, {"ridge": "gcv"}):
+        other = LstsqHead(in_features=20, out_features=2, per_output=True, **kwargs).add_rows_(phi[:8], action[:8])
+        assert not other.factor_from_rows_(phi[:8], action[:8])

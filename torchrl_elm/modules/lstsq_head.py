@@ -16,7 +16,7 @@ from torch import Tensor
 
 from torchrl_elm import ridge_selection as rs
 from torchrl_elm.modules.normal_equations import NormalEquations
-from torchrl_elm.solvers import SOLVERS, RidgeFactor, SolverName
+from torchrl_elm.solvers import SOLVERS, KernelRidgeFactor, RidgeFactor, SolverName
 
 
 def _check_positive(name: str, value: float) -> float:
@@ -124,7 +124,7 @@ class LstsqHead(TensorDictModuleBase):
         self.register_buffer("beta", torch.zeros(width, out_features, dtype=stats_dtype))
         self.register_buffer("selected_ridge", torch.full((), float("nan"), dtype=stats_dtype))
         # Factor of the last solve, reused while the Gram is unchanged (fitted-Q iterations).
-        self._factor: tuple[tuple, RidgeFactor] | None = None
+        self._factor: tuple[tuple, RidgeFactor | KernelRidgeFactor] | None = None
 
     def _load_from_state_dict(self, state_dict, prefix, *args, **kwargs) -> None:
         # State dicts from before the statistics moved into ``stats`` hold them at the top level.
@@ -362,7 +362,7 @@ class LstsqHead(TensorDictModuleBase):
         if ridge == "gcv":
             ridge = self.select_ridge_(prior=use_prior)
         n = self.total_weight
-        key = (self.stats.gram_version, float(ridge), solver, self.rcond, self.gram.device, self.gram.dtype)
+        key = self._factor_key(float(ridge), solver)
         if self._factor is None or self._factor[0] != key:
             if not torch.isfinite(self.gram).all():
                 raise ValueError(f"the Gram matrix overflowed {self.gram.dtype} (its entries are not finite): "
@@ -373,6 +373,67 @@ class LstsqHead(TensorDictModuleBase):
         solution = self._factor[1].solve(self.rhs / n, prior_stack)
         self.beta.copy_(solution[..., 0].T if self.per_output else solution[0])
         return self
+
+    def _factor_key(self, ridge: float, solver: str) -> tuple:
+        """What a cached factorisation depends on: it serves a solve only while all of it holds."""
+        return (self.stats.gram_version, ridge, solver, self.rcond, self.gram.device, self.gram.dtype)
+
+    @property
+    def kernel_row_limit(self) -> int:
+        """The most rows per output group for which :meth:`factor_from_rows_` uses the kernel form."""
+        return self.stats.width // 2
+
+    def factor_from_rows_(
+        self, features: Tensor, action: Tensor | None = None, weight: Tensor | None = None
+    ) -> bool:
+        """Factors the next :meth:`solve_`'s system from the rows its Gram holds, where that is cheaper.
+
+        While every output group holds at most :attr:`kernel_row_limit` rows (half the features),
+        the ridge system is factored through the groups' N×N kernels
+        (:class:`~torchrl_elm.solvers.KernelRidgeFactor`, the dual form) instead of the L×L
+        Gram: O(N²L) instead of O(L³). The factor is cached as :meth:`solve_` caches its own, so
+        the solves that follow — fitted-Q's Bellman rounds — reuse it until the Gram changes.
+        ``features``, ``action`` and ``weight`` must be exactly the rows added since the last
+        reset (as :meth:`accumulate` / :meth:`add_rows_` took them); a mismatch with the Gram's
+        weights is a ``ValueError``. Returns whether the kernel form was used: not for the
+        ``"eigh"`` and ``"pinv"`` solvers, a ``"gcv"`` ridge, or groups with more rows.
+
+        Examples:
+            >>> head = LstsqHead(in_features=500, out_features=2, per_output=True, ridge=1e-2)
+            >>> phi, action = torch.randn(40, 500), torch.arange(40) % 2
+            >>> head.add_rows_(phi, action).accumulate(phi, torch.randn(40), action, targets_only=True)
+            LstsqHead(...)
+            >>> head.factor_from_rows_(phi, action)
+            True
+            >>> beta = head.solve_().beta.clone()
+            >>> torch.allclose(head.solve_(solver="eigh").beta, beta)  # the Gram's own factorisation
+            True
+        """
+        if self.solver != "cholesky" or self.ridge == "gcv":
+            return False
+        phi, index, weight = self._rows(features, action, weight)
+        groups = self.stats.groups
+        if index is None:
+            most_rows = phi.shape[0]
+            given = phi.new_ones(phi.shape[0]).sum() if weight is None else weight.sum()
+            given = given.expand(groups)
+        else:
+            most_rows = int(torch.bincount(index, minlength=groups).max())
+            given = torch.bincount(index, weights=weight, minlength=groups)
+        if most_rows > self.kernel_row_limit:
+            return False
+        given = given.to(self.stats_dtype)
+        if not torch.allclose(given, self.group_weight, rtol=1e-9, atol=1e-9):
+            raise ValueError(
+                f"the rows weigh {given.tolist()} per group but the Gram holds {self.group_weight.tolist()}: "
+                "factor_from_rows_ needs exactly the rows accumulated since the last reset"
+            )
+        # The solve's system is G/n + λD: the kernel form of the rows scaled by 1/√n.
+        scale = 1.0 / math.sqrt(float(self.total_weight))
+        rows = [r * scale for r in self.stats.rows_by_group(phi, index=index, weight=weight)]
+        factor = KernelRidgeFactor(rows, float(self.ridge) * self._penalty_shape())
+        self._factor = (self._factor_key(float(self.ridge), self.solver), factor)
+        return True
 
     def select_ridge_(
         self,

@@ -339,11 +339,35 @@ class NormalEquations(nn.Module):
         """
         index, weight = self._check_rows(features, targets, index, weight)
         root = None if weight is None else weight.sqrt()
-        phi = self._augmented(features, None if root is None else root[:, None])
         t = self._weighted(targets, root)[1]
         if index is None:
-            return [(phi, t[:, k * self.outputs : (k + 1) * self.outputs]) for k in range(self.groups)]
-        return [(phi[index == k], t[index == k]) for k in range(self.groups)]
+            targets_by_group = [t[:, k * self.outputs : (k + 1) * self.outputs] for k in range(self.groups)]
+        else:
+            targets_by_group = [t[index == k] for k in range(self.groups)]
+        return list(zip(self._rows_by_group(features, index, root), targets_by_group, strict=True))
+
+    def rows_by_group(
+        self, features: Tensor, *, index: Tensor | None = None, weight: Tensor | None = None
+    ) -> list[Tensor]:
+        """Each group's rows ``√w [φ, 1]`` in ``dtype``, as :meth:`add_rows_` adds them to its Gram.
+
+        For solvers that work from the rows (the kernel form); the features are not checked for
+        NaN / inf again (they were when their rows were added).
+
+        Examples:
+            >>> stats = NormalEquations(in_features=1, groups=2)
+            >>> stats.rows_by_group(torch.tensor([[2.0], [3.0]]), index=torch.tensor([1, 1]))[1]
+            tensor([[2., 1.],
+                    [3., 1.]], dtype=torch.float64)
+        """
+        index, weight = self._check_rows(features, None, index, weight, finite_features=False)
+        return self._rows_by_group(features, index, None if weight is None else weight.sqrt())
+
+    def _rows_by_group(self, features: Tensor, index: Tensor | None, root: Tensor | None) -> list[Tensor]:
+        phi = self._augmented(features, None if root is None else root[:, None])
+        if index is None:
+            return [phi] * self.groups
+        return [phi[index == k] for k in range(self.groups)]
 
     # ------------------------------------------------------------------ whole-statistics updates
     def reset_(self) -> NormalEquations:
