@@ -4,8 +4,12 @@ GEMM efficiency = achieved FLOP/s of ``LstsqHead.accumulate`` (2·N·L'² flops 
 dominant term) / FLOP/s of ``torch.matmul`` of the same shape and dtype, measured interleaved in
 the same process. Goal: ≥ 70% for L ≥ 1024.
 
+The ``kernel`` part times a first fitted-Q solve through the Gram's Cholesky against the dual
+form (:meth:`LstsqHead.factor_from_rows_`) for actions holding fewer rows than features.
+
 Usage:
     python recipes/bench_solver.py [--out results/bench_solver.json] [--quick] [--threads N]
+        [--parts gram solve accumulate_vs_n kernel]
 """
 
 from __future__ import annotations
@@ -115,6 +119,39 @@ def accumulate_vs_n(width, sizes_n, repeats):
     return rows
 
 
+def kernel_rows(width, rows_per_action, actions, repeats):
+    """A first solve through the Gram's Cholesky vs through the actions' kernels (the dual form).
+
+    Both from the same head (A actions, N rows each, ``width`` features), factorisation included:
+    what a fitted-Q solve costs before its Bellman rounds reuse the factor.
+    """
+    rows = []
+    for n in rows_per_action:
+        phi = torch.randn(actions * n, width)
+        action = torch.arange(actions * n) % actions
+        head = LstsqHead(in_features=width, out_features=actions, per_output=True)
+        head.add_rows_(phi, action).accumulate(phi, torch.randn(actions * n), action=action, targets_only=True)
+        total = head.total_weight
+        penalty = head.ridge * torch.ones(width + 1, dtype=torch.float64)
+        gram_s = best_of(lambda h=head, t=total, p=penalty: solve_normal_equations(h.gram / t, h.rhs / t, p),
+                         repeats)
+
+        def kernel_solve(h=head, p=phi, a=action, n=n):
+            if not h.factor_from_rows_(p, a):
+                raise RuntimeError(f"{n} rows per action is over the kernel form's limit {h.kernel_row_limit}")
+            h.solve_()
+
+        kernel_s = best_of(kernel_solve, repeats)
+        rows.append({"L": width, "actions": actions, "rows_per_action": n,
+                     "gram_cholesky_seconds": gram_s, "kernel_seconds": kernel_s})
+        print(f"first solve L={width} A={actions} N={n:5d}/action  Gram Cholesky {gram_s:.4f} s  "
+              f"kernel form {kernel_s:.4f} s  ({gram_s / kernel_s:.1f}x)")
+    return rows
+
+
+PARTS = ("gram", "solve", "accumulate_vs_n", "kernel")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="results/bench_solver.json")
@@ -122,22 +159,27 @@ def main() -> None:
     parser.add_argument(
         "--threads", type=int, default=None, help="torch threads (default: torch's)"
     )
+    parser.add_argument("--parts", nargs="+", choices=PARTS, default=list(PARTS), help="what to measure")
     args = parser.parse_args()
     if args.threads is not None:
         torch.set_num_threads(args.threads)
     sizes_l = [257, 513] if args.quick else [513, 1025, 2049, 4097]
     n = 2048 if args.quick else 8192
     repeats = 2 if args.quick else 5
-    result = {
-        "machine": machine_info(),
-        "gram": gemm_rows(sizes_l, n, repeats),
-        "solve": solve_rows([128, 512] if args.quick else [256, 512, 1024, 2048], 4, repeats),
-        "accumulate_vs_n": accumulate_vs_n(
+    parts = {
+        "gram": lambda: gemm_rows(sizes_l, n, repeats),
+        "solve": lambda: solve_rows([128, 512] if args.quick else [256, 512, 1024, 2048], 4, repeats),
+        "accumulate_vs_n": lambda: accumulate_vs_n(
             256 if args.quick else 1024,
             [1024, 4096] if args.quick else [1024, 8192, 65536],
             repeats,
         ),
+        # LRF-ELM's 1,600 features (+ bias); up to the kernel form's limit of 800 rows per action.
+        "kernel": lambda: kernel_rows(
+            256 if args.quick else 1600, [16, 64] if args.quick else [100, 200, 400, 800], 4, repeats
+        ),
     }
+    result = {"machine": machine_info(), **{name: parts[name]() for name in args.parts}}
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=2))
