@@ -4,8 +4,9 @@ GEMM efficiency = achieved FLOP/s of ``LstsqHead.accumulate`` (2·N·L'² flops 
 dominant term) / FLOP/s of ``torch.matmul`` of the same shape and dtype, measured interleaved in
 the same process. Goal: ≥ 70% for L ≥ 1024.
 
-The ``kernel`` part times a first fitted-Q solve through the Gram's Cholesky against the dual
-form (:meth:`LstsqHead.factor_from_rows_`) for actions holding fewer rows than features.
+The ``kernel`` part times a first fitted-Q solve (rows in, targets, solve) through the Gram
+against the dual form that holds the rows (``LstsqHead(kernel_rows=...)``), for actions holding
+fewer rows than features.
 
 Usage:
     python recipes/bench_solver.py [--out results/bench_solver.json] [--quick] [--threads N]
@@ -120,31 +121,27 @@ def accumulate_vs_n(width, sizes_n, repeats):
 
 
 def kernel_rows(width, rows_per_action, actions, repeats):
-    """A first solve through the Gram's Cholesky vs through the actions' kernels (the dual form).
-
-    Both from the same head (A actions, N rows each, ``width`` features), factorisation included:
-    what a fitted-Q solve costs before its Bellman rounds reuse the factor.
-    """
+    """The first fitted-Q solve of A actions with N rows each, from the rows: through the Gram
+    (its products, then its Cholesky) against the kernel form that holds the rows instead
+    (``LstsqHead(kernel_rows=0)`` against the default)."""
     rows = []
     for n in rows_per_action:
         phi = torch.randn(actions * n, width)
         action = torch.arange(actions * n) % actions
-        head = LstsqHead(in_features=width, out_features=actions, per_output=True)
-        head.add_rows_(phi, action).accumulate(phi, torch.randn(actions * n), action=action, targets_only=True)
-        total = head.total_weight
-        penalty = head.ridge * torch.ones(width + 1, dtype=torch.float64)
-        gram_s = best_of(lambda h=head, t=total, p=penalty: solve_normal_equations(h.gram / t, h.rhs / t, p),
-                         repeats)
+        targets = torch.randn(actions * n)
 
-        def kernel_solve(h=head, p=phi, a=action, n=n):
-            if not h.factor_from_rows_(p, a):
-                raise RuntimeError(f"{n} rows per action is over the kernel form's limit {h.kernel_row_limit}")
-            h.solve_()
+        def first_solve(kernel_rows, p=phi, a=action, t=targets):
+            head = LstsqHead(in_features=width, out_features=actions, per_output=True, kernel_rows=kernel_rows)
+            head.add_rows_(p, a).accumulate(p, t, action=a, targets_only=True).solve_()
+            return head
 
-        kernel_s = best_of(kernel_solve, repeats)
+        if first_solve(None).stats.held_rows() is None:
+            raise RuntimeError(f"{n} rows per action is over the kernel form's limit {width // 2}")
+        gram_s = best_of(lambda: first_solve(0), repeats)
+        kernel_s = best_of(lambda: first_solve(None), repeats)
         rows.append({"L": width, "actions": actions, "rows_per_action": n,
-                     "gram_cholesky_seconds": gram_s, "kernel_seconds": kernel_s})
-        print(f"first solve L={width} A={actions} N={n:5d}/action  Gram Cholesky {gram_s:.4f} s  "
+                     "gram_seconds": gram_s, "kernel_seconds": kernel_s})
+        print(f"first solve L={width} A={actions} N={n:5d}/action  Gram {gram_s:.4f} s  "
               f"kernel form {kernel_s:.4f} s  ({gram_s / kernel_s:.1f}x)")
     return rows
 

@@ -14,6 +14,7 @@ from torchrl.data import OneHot
 from torchrl.modules import QValueActor
 
 from torchrl_elm.modules import LstsqHead
+from torchrl_elm.solvers import KernelRidgeFactor, RidgeFactor
 
 f64 = torch.float64
 
@@ -333,31 +334,34 @@ def test_predict_with_an_explicit_beta():
 
 
 @pytest.mark.parametrize("per_output, weighted", [(True, False), (True, True), (False, True)])
-def test_rows_factored_in_kernel_form_solve_as_the_gram_does(per_output, weighted):
-    phi = torch.randn(30, 80, dtype=f64)  # ≤ 40 rows per group: the kernel form
+def test_few_rows_solve_in_kernel_form_to_the_gram_s_beta(per_output, weighted):
+    phi = torch.randn(30, 80, dtype=f64)  # ≤ 40 rows per group: held, the kernel form
     action = torch.randint(0, 3, (30,)) if per_output else None
     w = torch.rand(30, dtype=f64) + 0.1 if weighted else None
     targets = torch.randn(*((30,) if per_output else (30, 3)), dtype=f64)
-    heads = [LstsqHead(in_features=80, out_features=3, per_output=per_output, ridge=1e-2, bias_ridge_ratio=0.3)
-             for _ in range(2)]
-    for head in heads:
-        head.add_rows_(phi, action, w).accumulate(phi, targets, action=action, weight=w, targets_only=True)
-    assert heads[0].factor_from_rows_(phi, action, w)
-    factor = heads[0]._factor
-    assert rel_err(heads[0].solve_().beta, heads[1].solve_().beta) < 1e-10
-    assert heads[0]._factor is factor  # the solve used the kernel factor, not one of the Gram
-    assert rel_err(heads[0].solve_(prior=True).beta, heads[1].solve_(prior=True).beta) < 1e-10
+    kernel, gram = (LstsqHead(in_features=80, out_features=3, per_output=per_output, ridge=1e-2,
+                              bias_ridge_ratio=0.3, kernel_rows=rows) for rows in (None, 0))
+    for head in (kernel, gram):
+        head.add_rows_(phi[:10], None if action is None else action[:10], None if w is None else w[:10])
+        head.add_rows_(phi[10:], None if action is None else action[10:], None if w is None else w[10:])
+        head.accumulate(phi, targets, action=action, weight=w, targets_only=True)
+    assert kernel.stats.held_rows() is not None and gram.stats.held_rows() is None
+    assert rel_err(kernel.solve_().beta, gram.solve_().beta) < 1e-10
+    assert isinstance(kernel._factor[1], KernelRidgeFactor) and isinstance(gram._factor[1], RidgeFactor)
+    assert rel_err(kernel.solve_(prior=True).beta, gram.solve_(prior=True).beta) < 1e-10
+    assert kernel.stats.held_rows() is not None  # solving never formed the Gram
+    torch.testing.assert_close(kernel.gram, gram.gram, rtol=1e-12, atol=1e-12)  # reading it does
 
 
-def test_kernel_form_only_where_it_pays_and_only_for_the_gram_s_own_rows():
+def test_the_kernel_form_gives_way_to_the_gram_past_its_rows_and_for_other_solvers():
     phi, action = torch.randn(30, 20, dtype=f64), torch.zeros(30, dtype=torch.long)
-    head = LstsqHead(in_features=20, out_features=2, per_output=True).add_rows_(phi, action)
-    assert head.kernel_row_limit == 10  # half of the 21 columns with the bias
-    assert not head.factor_from_rows_(phi, action)  # 30 rows in one group: the Gram is cheaper
-    assert head._factor is None
-    few = LstsqHead(in_features=20, out_features=2, per_output=True).add_rows_(phi[:8], action[:8])
-    with pytest.raises(ValueError, match=r"the rows weigh \[6.0, 0.0\] per group but the Gram holds \[8.0, 0.0\]"):
-        few.factor_from_rows_(phi[:6], action[:6])
+    head = LstsqHead(in_features=20, out_features=2, per_output=True)
+    assert head.stats.hold_rows == 10  # half of the 21 columns with the bias
+    head.add_rows_(phi[:10], action[:10])
+    assert head.stats.held_rows() is not None
+    head.add_rows_(phi[10:], action[10:]).accumulate(phi, torch.randn(30, dtype=f64), action, targets_only=True)
+    assert head.stats.held_rows() is None and isinstance(head.solve_()._factor[1], RidgeFactor)
     for kwargs in ({"solver": "eigh"}, {"ridge": "gcv"}):
-        other = LstsqHead(in_features=20, out_features=2, per_output=True, **kwargs).add_rows_(phi[:8], action[:8])
-        assert not other.factor_from_rows_(phi[:8], action[:8])
+        assert LstsqHead(in_features=20, out_features=2, **kwargs).stats.hold_rows == 0
+    with pytest.raises(ValueError, match="kernel_rows must be None or a non-negative int, got -1"):
+        LstsqHead(in_features=20, out_features=2, kernel_rows=-1)

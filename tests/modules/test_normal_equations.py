@@ -92,7 +92,9 @@ def test_rows_for_every_group_share_the_gram_and_split_the_targets():
         one = NormalEquations(in_features=3).add_rows_(phi, t[:, k : k + 1])
         torch.testing.assert_close(both.gram[k], one.gram[0], rtol=1e-14, atol=0)
         torch.testing.assert_close(both.rhs[k], one.rhs[0], rtol=1e-14, atol=0)
-        assert both.sq_targets[k] == one.sq_targets[0] and both.group_weight[k] == 15
+        # Sums over differently laid-out tensors may round differently (SIMD order follows alignment).
+        torch.testing.assert_close(both.sq_targets[k], one.sq_targets[0], rtol=1e-14, atol=0)
+        assert both.group_weight[k] == 15
     assert float(both.total_weight) == 15  # each row counted once
 
 
@@ -185,3 +187,55 @@ def test_removal_within_rounding_of_the_whole_group_is_accepted():
     stats.remove_rows_(phi, weight=w)  # one chunk in, another summation order out
     assert abs(float(stats.group_weight[0])) < 1e-9 * float(w.sum())
     assert float(stats.gram.abs().max()) < 1e-9 * float((w[:, None] * phi**2).sum())
+
+
+def held_and_formed(groups=3, width=6, hold_rows=20):
+    return (NormalEquations(in_features=width, groups=groups, hold_rows=rows) for rows in (hold_rows, 0))
+
+
+@pytest.mark.parametrize("grouped, weighted", [(True, False), (True, True), (False, True)])
+def test_held_rows_give_the_statistics_of_a_formed_gram(grouped, weighted):
+    g = torch.Generator().manual_seed(1)
+    held, formed = held_and_formed(hold_rows=21)  # without groups every group gets all 21 rows
+    for n in (7, 5, 9):
+        phi = torch.randn(n, 6, generator=g)
+        index = torch.randint(0, 3, (n,), generator=g) if grouped else None
+        w = torch.rand(n, generator=g, dtype=f64) if weighted else None
+        t = torch.randn(n, 1 if grouped else 3, generator=g)
+        for stats in (held, formed):
+            stats.add_rows_(phi, t, index=index, weight=w)
+    assert held.held_rows() is not None
+    for k, rows in enumerate(held.held_rows()):
+        torch.testing.assert_close(rows.T @ rows, formed.gram[k], rtol=1e-12, atol=1e-12)
+    held.decay_(0.25)
+    formed.decay_(0.25)
+    for name in NormalEquations.BUFFERS:  # reading the Gram forms it: the same statistics
+        torch.testing.assert_close(getattr(held, name), getattr(formed, name), rtol=1e-12, atol=1e-12)
+    assert held.held_rows() is None
+
+
+def test_holding_ends_past_its_rows_on_removal_and_on_saving_and_resumes_after_reset():
+    phi, index = torch.randn(30, 6, dtype=f64), torch.zeros(30, dtype=torch.long)
+    held, formed = held_and_formed()
+    for stats in (held, formed):
+        stats.add_rows_(phi[:20], index=index[:20])
+    assert held.held_rows()[0].shape == (20, 7) and held.held_rows()[1].shape == (0, 7)
+    held.add_rows_(phi[20:], index=index[20:])  # 30 rows in group 0: over the 20 it may hold
+    formed.add_rows_(phi[20:], index=index[20:])
+    assert held.held_rows() is None
+    torch.testing.assert_close(held.gram, formed.gram, rtol=1e-12, atol=1e-12)
+    held.reset_().add_rows_(phi[:5], index=index[:5])
+    assert held.held_rows() is not None
+    held.remove_rows_(phi[:2], index=index[:2])  # removing subtracts from the formed Gram
+    assert held.held_rows() is None
+    expected = torch.cat([phi[2:5], torch.ones(3, 1, dtype=f64)], 1)
+    torch.testing.assert_close(held.gram[0], expected.T @ expected, rtol=1e-12, atol=1e-12)
+    held.reset_().add_rows_(phi[:5], index=index[:5])
+    state = held.state_dict()  # a checkpoint holds the whole Gram
+    assert held.held_rows() is None
+    restored = NormalEquations(in_features=6, groups=3, hold_rows=20)
+    restored.load_state_dict(state)
+    assert restored.held_rows() is None
+    torch.testing.assert_close(restored.gram, held.gram, rtol=0, atol=0)
+    with pytest.raises(ValueError, match="hold_rows must be a non-negative int, got -2"):
+        NormalEquations(in_features=6, hold_rows=-2)

@@ -235,14 +235,13 @@ def test_tied_one_hot_actions_count_as_the_first_hot_entry_like_the_env():
     assert loss._prepare_chunk(data).action.tolist() == [0, 1, 2, 0]
 
 
-def test_few_rows_per_action_solve_through_the_kernel_form_to_the_same_beta(monkeypatch):
+def test_few_rows_per_action_solve_through_the_kernel_form_to_the_same_beta():
     data = make_data(n=40, num_actions=3)
-    kernel, gram = (LstsqQLoss(make_actor(num_actions=3, features=64), gamma=0.9, bellman_iterations=3)
-                    for _ in range(2))
-    kernel.solve_(data)
+    kernel, gram = (LstsqQLoss(make_actor(num_actions=3, features=64, kernel_rows=rows), gamma=0.9,
+                               bellman_iterations=3) for rows in (None, 0))
+    for loss in (kernel, gram):
+        loss.solve_(data)
     assert isinstance(kernel.head._factor[1], KernelRidgeFactor)  # ≤ 32 rows per action of 65 columns
-    monkeypatch.setattr(LstsqHead, "kernel_row_limit", 0)
-    gram.solve_(data)
     assert isinstance(gram.head._factor[1], RidgeFactor)
     torch.testing.assert_close(kernel.head.beta, gram.head.beta, rtol=1e-9, atol=1e-10)
     torch.testing.assert_close(kernel.target_beta, gram.target_beta, rtol=1e-9, atol=1e-10)

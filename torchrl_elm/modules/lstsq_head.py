@@ -65,6 +65,12 @@ class LstsqHead(TensorDictModuleBase):
         rcond: relative eigenvalue cut-off of the eigh/pinv solvers.
         prior: solve towards the previous β instead of 0.
         stats_dtype: dtype of the statistics and of β.
+        kernel_rows: while no output group holds more rows than this, :attr:`stats` keeps the
+            rows instead of forming their Gram and :meth:`solve_` factors each group's N×N
+            kernel (the dual form, :class:`~torchrl_elm.solvers.KernelRidgeFactor`): O(N²L)
+            instead of O(N·L²) for the Gram and O(L³) for its Cholesky, the same β. Default
+            (None): half the features; 0: always the Gram. Only for the ``"cholesky"`` solver
+            with a fixed ridge (the others read the Gram).
         in_key: features key. out_key: output key.
 
     Examples:
@@ -93,6 +99,7 @@ class LstsqHead(TensorDictModuleBase):
         rcond: float = 1e-12,
         prior: bool = False,
         stats_dtype: torch.dtype = torch.float64,
+        kernel_rows: int | None = None,
         in_key: NestedKey = "hidden",
         out_key: NestedKey = "action_value",
     ) -> None:
@@ -118,8 +125,15 @@ class LstsqHead(TensorDictModuleBase):
         self.prior = bool(prior)
         width = in_features + int(self.bias)
         groups, cols = (out_features, 1) if self.per_output else (1, out_features)
+        if kernel_rows is None:
+            kernel_rows = width // 2
+        if isinstance(kernel_rows, bool) or not isinstance(kernel_rows, int) or kernel_rows < 0:
+            raise ValueError(f"kernel_rows must be None or a non-negative int, got {kernel_rows!r}")
+        if solver != "cholesky" or self.ridge == "gcv":
+            kernel_rows = 0  # those solves read the Gram
         self.stats = NormalEquations(
-            in_features=in_features, groups=groups, outputs=cols, bias=self.bias, dtype=stats_dtype
+            in_features=in_features, groups=groups, outputs=cols, bias=self.bias, dtype=stats_dtype,
+            hold_rows=kernel_rows,
         )
         self.register_buffer("beta", torch.zeros(width, out_features, dtype=stats_dtype))
         self.register_buffer("selected_ridge", torch.full((), float("nan"), dtype=stats_dtype))
@@ -332,7 +346,7 @@ class LstsqHead(TensorDictModuleBase):
 
     # ------------------------------------------------------------------ solving
     def _penalty_shape(self) -> Tensor:
-        d = self.gram.new_ones(self.stats.width)
+        d = self.beta.new_ones(self.stats.width)
         if self.bias:
             d[-1] = self.bias_ridge_ratio
         return d
@@ -364,10 +378,15 @@ class LstsqHead(TensorDictModuleBase):
         n = self.total_weight
         key = self._factor_key(float(ridge), solver)
         if self._factor is None or self._factor[0] != key:
-            if not torch.isfinite(self.gram).all():
-                raise ValueError(f"the Gram matrix overflowed {self.gram.dtype} (its entries are not finite): "
-                                 "the features are too large; scale or standardise them")
-            factor = RidgeFactor(self.gram / n, ridge * self._penalty_shape(), solver=solver, rcond=self.rcond)
+            held = self.stats.held_rows() if solver == "cholesky" else None
+            if held is not None:  # few rows per group: the kernel (dual) form, the Gram never formed
+                scale = 1.0 / math.sqrt(float(n))  # the system is G/n + λD
+                factor = KernelRidgeFactor([r * scale for r in held], ridge * self._penalty_shape())
+            else:
+                if not torch.isfinite(self.gram).all():
+                    raise ValueError(f"the Gram matrix overflowed {self.gram.dtype} (its entries are not finite): "
+                                     "the features are too large; scale or standardise them")
+                factor = RidgeFactor(self.gram / n, ridge * self._penalty_shape(), solver=solver, rcond=self.rcond)
             self._factor = (key, factor)
         prior_stack = self._prior_stack() if use_prior else None
         solution = self._factor[1].solve(self.rhs / n, prior_stack)
@@ -376,64 +395,7 @@ class LstsqHead(TensorDictModuleBase):
 
     def _factor_key(self, ridge: float, solver: str) -> tuple:
         """What a cached factorisation depends on: it serves a solve only while all of it holds."""
-        return (self.stats.gram_version, ridge, solver, self.rcond, self.gram.device, self.gram.dtype)
-
-    @property
-    def kernel_row_limit(self) -> int:
-        """The most rows per output group for which :meth:`factor_from_rows_` uses the kernel form."""
-        return self.stats.width // 2
-
-    def factor_from_rows_(
-        self, features: Tensor, action: Tensor | None = None, weight: Tensor | None = None
-    ) -> bool:
-        """Factors the next :meth:`solve_`'s system from the rows its Gram holds, where that is cheaper.
-
-        While every output group holds at most :attr:`kernel_row_limit` rows (half the features),
-        the ridge system is factored through the groups' N×N kernels
-        (:class:`~torchrl_elm.solvers.KernelRidgeFactor`, the dual form) instead of the L×L
-        Gram: O(N²L) instead of O(L³). The factor is cached as :meth:`solve_` caches its own, so
-        the solves that follow — fitted-Q's Bellman rounds — reuse it until the Gram changes.
-        ``features``, ``action`` and ``weight`` must be exactly the rows added since the last
-        reset (as :meth:`accumulate` / :meth:`add_rows_` took them); a mismatch with the Gram's
-        weights is a ``ValueError``. Returns whether the kernel form was used: not for the
-        ``"eigh"`` and ``"pinv"`` solvers, a ``"gcv"`` ridge, or groups with more rows.
-
-        Examples:
-            >>> head = LstsqHead(in_features=500, out_features=2, per_output=True, ridge=1e-2)
-            >>> phi, action = torch.randn(40, 500), torch.arange(40) % 2
-            >>> head.add_rows_(phi, action).accumulate(phi, torch.randn(40), action, targets_only=True)
-            LstsqHead(...)
-            >>> head.factor_from_rows_(phi, action)
-            True
-            >>> beta = head.solve_().beta.clone()
-            >>> torch.allclose(head.solve_(solver="eigh").beta, beta)  # the Gram's own factorisation
-            True
-        """
-        if self.solver != "cholesky" or self.ridge == "gcv":
-            return False
-        phi, index, weight = self._rows(features, action, weight)
-        groups = self.stats.groups
-        if index is None:
-            most_rows = phi.shape[0]
-            given = phi.new_ones(phi.shape[0]).sum() if weight is None else weight.sum()
-            given = given.expand(groups)
-        else:
-            most_rows = int(torch.bincount(index, minlength=groups).max())
-            given = torch.bincount(index, weights=weight, minlength=groups)
-        if most_rows > self.kernel_row_limit:
-            return False
-        given = given.to(self.stats_dtype)
-        if not torch.allclose(given, self.group_weight, rtol=1e-9, atol=1e-9):
-            raise ValueError(
-                f"the rows weigh {given.tolist()} per group but the Gram holds {self.group_weight.tolist()}: "
-                "factor_from_rows_ needs exactly the rows accumulated since the last reset"
-            )
-        # The solve's system is G/n + λD: the kernel form of the rows scaled by 1/√n.
-        scale = 1.0 / math.sqrt(float(self.total_weight))
-        rows = [r * scale for r in self.stats.rows_by_group(phi, index=index, weight=weight)]
-        factor = KernelRidgeFactor(rows, float(self.ridge) * self._penalty_shape())
-        self._factor = (self._factor_key(float(self.ridge), self.solver), factor)
-        return True
+        return (self.stats.gram_version, ridge, solver, self.rcond, self.beta.device, self.stats_dtype)
 
     def select_ridge_(
         self,

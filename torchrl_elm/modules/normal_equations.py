@@ -49,12 +49,19 @@ class NormalEquations(nn.Module):
     copied to float64), ``CHUNK_ROWS`` rows at a time, and sums the chunks into the buffers.
     :attr:`gram_version` changes whenever ``gram`` does, so a factorisation can be cached on it.
 
+    With ``hold_rows=R`` the rows themselves are kept, and their Gram not formed, while no group
+    holds more than R of them (:meth:`held_rows`): a solver that works from the rows (the kernel
+    form, :class:`~torchrl_elm.solvers.KernelRidgeFactor`) then never pays the O(N·L²) products.
+    Reading ``gram`` — and saving, decaying, all-reducing or removing rows — forms the Gram of the
+    held rows first and ends the holding until :meth:`reset_`; the statistics are the same either way.
+
     Args:
         in_features: feature dimension L.
         groups: number of groups K (one per action for Q-learning).
         outputs: target columns per group c.
         bias: append the constant-1 feature.
         dtype: floating dtype of the statistics.
+        hold_rows: the most rows per group to keep instead of their Gram (0: none).
 
     Examples:
         >>> stats = NormalEquations(in_features=2, groups=2)
@@ -86,11 +93,14 @@ class NormalEquations(nn.Module):
         outputs: int = 1,
         bias: bool = True,
         dtype: torch.dtype = torch.float64,
+        hold_rows: int = 0,
     ) -> None:
         super().__init__()
         for name, value in (("in_features", in_features), ("groups", groups), ("outputs", outputs)):
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"{name} must be a positive int, got {value!r}")
+        if isinstance(hold_rows, bool) or not isinstance(hold_rows, int) or hold_rows < 0:
+            raise ValueError(f"hold_rows must be a non-negative int, got {hold_rows!r}")
         if not isinstance(dtype, torch.dtype) or not dtype.is_floating_point:
             raise TypeError(f"dtype must be a floating torch.dtype, got {dtype!r}")
         self.in_features = in_features
@@ -104,6 +114,62 @@ class NormalEquations(nn.Module):
         self.register_buffer("group_weight", torch.zeros(groups, dtype=dtype))
         self.register_buffer("total_weight", torch.zeros((), dtype=dtype))
         self._gram_version = 0
+        self.hold_rows = hold_rows
+        self._held: list[list[Tensor]] | None = None  # per group: rows whose products are not in the Gram
+        self._held_count = [0] * groups
+        self._start_holding()
+
+    # ------------------------------------------------------------------ the Gram and the held rows
+    @property
+    def gram(self) -> Tensor:
+        """``(K, L', L')`` ``Σ w φφᵀ`` over every row added (the held rows' products formed first)."""
+        buffers = self.__dict__.get("_buffers", {})
+        if "gram" not in buffers:  # nn.Module asks while registering the buffer
+            raise AttributeError("gram")
+        self._form_held_gram()
+        return buffers["gram"]
+
+    def _start_holding(self) -> None:
+        self._held = [[] for _ in range(self.groups)] if self.hold_rows else None
+        self._held_count = [0] * self.groups
+
+    def held_rows(self) -> list[Tensor] | None:
+        """Each group's rows ``√w [φ, 1]`` (in ``dtype``) while the Gram is not formed, else None.
+
+        Examples:
+            >>> stats = NormalEquations(in_features=1, groups=2, hold_rows=4)
+            >>> stats.add_rows_(torch.tensor([[2.0], [3.0]]), index=torch.tensor([1, 1])).held_rows()[1]
+            tensor([[2., 1.],
+                    [3., 1.]], dtype=torch.float64)
+            >>> stats.gram[1]  # formed on first read; the holding ends
+            tensor([[13.,  5.],
+                    [ 5.,  2.]], dtype=torch.float64)
+            >>> stats.held_rows() is None
+            True
+        """
+        if self._held is None:
+            return None
+        for k, chunks in enumerate(self._held):
+            if len(chunks) != 1:
+                self._held[k] = [torch.cat(chunks) if chunks else self._gram_sum.new_zeros(0, self.width)]
+        return [chunks[0] for chunks in self._held]
+
+    def _form_held_gram(self) -> None:
+        """Adds the held rows' products to the Gram and stops holding (the statistics are unchanged)."""
+        rows, self._held = self.held_rows(), None
+        for k, r in enumerate(rows or []):
+            for start in range(0, r.shape[0], CHUNK_ROWS):
+                chunk = r[start : start + CHUNK_ROWS]
+                self._gram_sum[k] += chunk.T @ chunk
+
+    @property
+    def _gram_sum(self) -> Tensor:
+        """The Gram buffer as it stands, without the held rows."""
+        return self._buffers["gram"]
+
+    def _save_to_state_dict(self, destination, prefix, keep_vars) -> None:
+        self._form_held_gram()  # a checkpoint holds the whole Gram
+        super()._save_to_state_dict(destination, prefix, keep_vars)
 
     @property
     def gram_version(self) -> int:
@@ -113,17 +179,18 @@ class NormalEquations(nn.Module):
     @property
     def width(self) -> int:
         """L', the feature dimension with the bias column."""
-        return self.gram.shape[-1]
+        return self._gram_sum.shape[-1]
 
     @property
     def dtype(self) -> torch.dtype:
         """The statistics' dtype."""
-        return self.gram.dtype
+        return self._gram_sum.dtype
 
     def _gram_changed(self) -> None:
         self._gram_version += 1
 
     def _load_from_state_dict(self, *args, **kwargs) -> None:
+        self._held = None  # the loaded Gram holds every row
         super()._load_from_state_dict(*args, **kwargs)
         self._gram_changed()
 
@@ -229,10 +296,16 @@ class NormalEquations(nn.Module):
         total = self.total_weight.new_tensor(float(n)) if weight is None else weight.sum()
         if index is None:
             delta = total.expand(self.groups)
-            parts = [(slice(None), None)]
+            counts = [n] * self.groups
+            parts = [(slice(None), None, range(self.groups))]
         else:
             delta = torch.bincount(index, weights=weight, minlength=self.groups).to(self.dtype)
-            parts = [(slice(k, k + 1), (index == k).nonzero().squeeze(1)) for k in index.unique().tolist()]
+            counts = torch.bincount(index, minlength=self.groups).tolist()
+            parts = [(slice(k, k + 1), (index == k).nonzero().squeeze(1), (k,)) for k in index.unique().tolist()]
+        hold = self._held is not None and sign > 0 and all(
+            held + new <= self.hold_rows for held, new in zip(self._held_count, counts, strict=True))
+        if not hold:
+            self._form_held_gram()
         if sign < 0:
             short = (delta > 0) & (self.group_weight - delta < -_REMOVAL_RTOL * delta)
             if short.any():
@@ -244,22 +317,28 @@ class NormalEquations(nn.Module):
         if targets is not None:
             t, tw = self._weighted(targets, weight)
             self.sq_targets += self._per_group(tw * t, index).sum(-1)
-        for groups, rows in parts:
+        for groups, rows, group_ids in parts:
             for start in range(0, n if rows is None else rows.numel(), CHUNK_ROWS):
                 sel = slice(start, start + CHUNK_ROWS) if rows is None else rows[start : start + CHUNK_ROWS]
                 root = None if weight is None else weight[sel].sqrt()[:, None]
                 phi = self._augmented(features[sel], root)
-                self.gram[groups] += sign * (phi.T @ phi)
+                if hold:
+                    for k in group_ids:
+                        self._held[k].append(phi)
+                else:
+                    self._gram_sum[groups] += sign * (phi.T @ phi)
                 if targets is not None:
                     t_root = t[sel] if root is None else t[sel] * root
                     self.rhs[groups] += (t_root.T @ phi).reshape(-1, self.outputs, self.width).transpose(1, 2)
+        if hold:
+            self._held_count = [held + new for held, new in zip(self._held_count, counts, strict=True)]
         self.group_weight.add_(delta, alpha=sign)
         self.total_weight.add_(total, alpha=sign)
         self._gram_changed()
 
     def _augmented(self, features: Tensor, root: Tensor | None) -> Tensor:
         """``[φ, 1]·√w`` in ``dtype``, written once into a fresh buffer."""
-        phi = self.gram.new_empty(features.shape[0], self.width)
+        phi = self._gram_sum.new_empty(features.shape[0], self.width)
         phi[:, : self.in_features] = features
         if self.bias:
             phi[:, self.in_features] = 1.0
@@ -339,35 +418,11 @@ class NormalEquations(nn.Module):
         """
         index, weight = self._check_rows(features, targets, index, weight)
         root = None if weight is None else weight.sqrt()
+        phi = self._augmented(features, None if root is None else root[:, None])
         t = self._weighted(targets, root)[1]
         if index is None:
-            targets_by_group = [t[:, k * self.outputs : (k + 1) * self.outputs] for k in range(self.groups)]
-        else:
-            targets_by_group = [t[index == k] for k in range(self.groups)]
-        return list(zip(self._rows_by_group(features, index, root), targets_by_group, strict=True))
-
-    def rows_by_group(
-        self, features: Tensor, *, index: Tensor | None = None, weight: Tensor | None = None
-    ) -> list[Tensor]:
-        """Each group's rows ``√w [φ, 1]`` in ``dtype``, as :meth:`add_rows_` adds them to its Gram.
-
-        For solvers that work from the rows (the kernel form); the features are not checked for
-        NaN / inf again (they were when their rows were added).
-
-        Examples:
-            >>> stats = NormalEquations(in_features=1, groups=2)
-            >>> stats.rows_by_group(torch.tensor([[2.0], [3.0]]), index=torch.tensor([1, 1]))[1]
-            tensor([[2., 1.],
-                    [3., 1.]], dtype=torch.float64)
-        """
-        index, weight = self._check_rows(features, None, index, weight, finite_features=False)
-        return self._rows_by_group(features, index, None if weight is None else weight.sqrt())
-
-    def _rows_by_group(self, features: Tensor, index: Tensor | None, root: Tensor | None) -> list[Tensor]:
-        phi = self._augmented(features, None if root is None else root[:, None])
-        if index is None:
-            return [phi] * self.groups
-        return [phi[index == k] for k in range(self.groups)]
+            return [(phi, t[:, k * self.outputs : (k + 1) * self.outputs]) for k in range(self.groups)]
+        return [(phi[index == k], t[index == k]) for k in range(self.groups)]
 
     # ------------------------------------------------------------------ whole-statistics updates
     def reset_(self) -> NormalEquations:
@@ -378,7 +433,8 @@ class NormalEquations(nn.Module):
             tensor(0., dtype=torch.float64)
         """
         for name in self.BUFFERS:
-            getattr(self, name).zero_()
+            self._buffers[name].zero_()
+        self._start_holding()
         self._gram_changed()
         return self
 
@@ -404,7 +460,10 @@ class NormalEquations(nn.Module):
         if not 0 < factor <= 1:
             raise ValueError(f"decay factor must be in (0, 1], got {factor!r}")
         for name in self.BUFFERS:
-            getattr(self, name).mul_(factor)
+            self._buffers[name].mul_(factor)
+        # Held rows scale by √factor (their Gram by factor); groups may share a row tensor.
+        for chunk in {id(c): c for chunks in self._held or [] for c in chunks}.values():
+            chunk.mul_(factor**0.5)
         self._gram_changed()
         return self
 

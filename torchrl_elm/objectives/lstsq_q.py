@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
@@ -414,11 +415,7 @@ class LstsqQLoss(LossModule):
                     head.reset_stats()
                     for c in chunks:
                         head.add_rows_(c.features, action=c.action)
-                if self.all_reduce_stats:
-                    with gram_summed_over_ranks(head.stats):
-                        self._bellman_rounds(chunks)
-                else:
-                    self._factor_from_rows(chunks)
+                with gram_summed_over_ranks(head.stats) if self.all_reduce_stats else contextlib.nullcontext():
                     self._bellman_rounds(chunks)
             else:
                 head.decay_stats_(self.decay)
@@ -429,18 +426,6 @@ class LstsqQLoss(LossModule):
             if self.mode == "fitted_q":
                 metrics.set("bellman_rounds", torch.tensor(float(self.bellman_rounds)))
             return metrics
-
-    def _factor_from_rows(self, chunks: list[_Chunk]) -> None:
-        """Lets the head factor its system from these rows while each action has few (the dual form).
-
-        A few hundred transitions per action against thousands of features: the N×N kernels
-        factor in a fraction of the L×L Gram's time (:meth:`LstsqHead.factor_from_rows_`).
-        """
-        head = self.head
-        if float(head.group_weight.max()) > head.kernel_row_limit:
-            return  # checked before the rows are gathered: a large replay is never copied
-        features = torch.cat([c.features for c in chunks])
-        head.factor_from_rows_(features, action=torch.cat([c.action for c in chunks]))
 
     def _bellman_rounds(self, chunks: list[_Chunk]) -> None:
         """Fitted-Q's rounds of targets → solve → target sync over rows whose Gram is in the head."""
