@@ -4,6 +4,8 @@ Every solver takes the (already normalised) Gram stack ``G`` of shape ``(K, L, L
 right-hand sides ``B`` of shape ``(K, L, c)`` and a diagonal penalty ``d`` of shape ``(L,)`` and
 returns ``X`` of shape ``(K, L, c)`` minimising ``‖H X − T‖² + Σ_j d_j ‖X_j − P_j‖²`` for each of
 the K systems, where ``P`` is an optional prior of the same shape as ``X``.
+:class:`KernelRidgeFactor` gives the same solution from the rows H instead of their Gram, through
+the N×N kernel (the dual form), where there are fewer rows than features.
 """
 
 from __future__ import annotations
@@ -126,7 +128,6 @@ class RidgeFactor:
             solution[done] = _cholesky_apply(self.chol[done], rhs[done])
         solution[self.eig_index] = self._eig_apply(rhs[self.eig_index])
         return solution
-
 
 
 class KernelRidgeFactor:
