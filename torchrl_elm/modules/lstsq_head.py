@@ -376,7 +376,7 @@ class LstsqHead(TensorDictModuleBase):
         if ridge == "gcv":
             ridge = self.select_ridge_(prior=use_prior)
         n = self.total_weight
-        key = self._factor_key(float(ridge), solver)
+        key = (self.stats.gram_version, float(ridge), solver, self.rcond, self.beta.device, self.stats_dtype)
         if self._factor is None or self._factor[0] != key:
             held = self.stats.held_rows() if solver == "cholesky" else None
             if held is not None:  # few rows per group: the kernel (dual) form, the Gram never formed
@@ -392,10 +392,6 @@ class LstsqHead(TensorDictModuleBase):
         solution = self._factor[1].solve(self.rhs / n, prior_stack)
         self.beta.copy_(solution[..., 0].T if self.per_output else solution[0])
         return self
-
-    def _factor_key(self, ridge: float, solver: str) -> tuple:
-        """What a cached factorisation depends on: it serves a solve only while all of it holds."""
-        return (self.stats.gram_version, ridge, solver, self.rcond, self.beta.device, self.stats_dtype)
 
     def select_ridge_(
         self,

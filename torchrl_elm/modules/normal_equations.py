@@ -116,7 +116,6 @@ class NormalEquations(nn.Module):
         self._gram_version = 0
         self.hold_rows = hold_rows
         self._held: list[list[Tensor]] | None = None  # per group: rows whose products are not in the Gram
-        self._held_count = [0] * groups
         self._start_holding()
 
     # ------------------------------------------------------------------ the Gram and the held rows
@@ -131,7 +130,6 @@ class NormalEquations(nn.Module):
 
     def _start_holding(self) -> None:
         self._held = [[] for _ in range(self.groups)] if self.hold_rows else None
-        self._held_count = [0] * self.groups
 
     def held_rows(self) -> list[Tensor] | None:
         """Each group's rows ``√w [φ, 1]`` (in ``dtype``) while the Gram is not formed, else None.
@@ -303,7 +301,7 @@ class NormalEquations(nn.Module):
             counts = torch.bincount(index, minlength=self.groups).tolist()
             parts = [(slice(k, k + 1), (index == k).nonzero().squeeze(1), (k,)) for k in index.unique().tolist()]
         hold = self._held is not None and sign > 0 and all(
-            held + new <= self.hold_rows for held, new in zip(self._held_count, counts, strict=True))
+            sum(map(len, chunks)) + new <= self.hold_rows for chunks, new in zip(self._held, counts, strict=True))
         if not hold:
             self._form_held_gram()
         if sign < 0:
@@ -330,8 +328,6 @@ class NormalEquations(nn.Module):
                 if targets is not None:
                     t_root = t[sel] if root is None else t[sel] * root
                     self.rhs[groups] += (t_root.T @ phi).reshape(-1, self.outputs, self.width).transpose(1, 2)
-        if hold:
-            self._held_count = [held + new for held, new in zip(self._held_count, counts, strict=True)]
         self.group_weight.add_(delta, alpha=sign)
         self.total_weight.add_(total, alpha=sign)
         self._gram_changed()
