@@ -14,6 +14,7 @@ import pytest
 import torch
 
 from tests.hostile.helpers import CARTPOLE, REPO, TINY, assert_one_line, run_cli
+from torchrl_elm.collectors import make_collector
 from torchrl_elm.config import ConfigError, load_config
 from torchrl_elm.train import TrainingSession, train
 
@@ -148,3 +149,20 @@ def test_ctrl_c_stops_a_run_with_collectors_and_its_workers(tmp_path):
     assert proc.returncode == 130, err
     assert err.strip().splitlines()[-1] == "torchrl-elm: interrupted: SIGINT received; nothing was kept"
     assert not any(_alive(worker) for worker in workers)
+
+
+def test_the_collector_adds_no_transform_to_the_env(tmp_path):
+    """The Q-value policies need no env transform (no recurrent state): registering TorchRL's
+    would append an ``InitTracker`` to the training env and make it rebuild its specs."""
+    session = TrainingSession(_cartpole(tmp_path, "plain", frames=400))
+    env = session.env
+    before = [type(t).__name__ for t in env.transform]
+    session.learner.agent.encoder.fit_(torch.randn(16, 4))  # CartPole's 4 observations
+    collector = make_collector(session.cfg, env, session.learner.agent.policy, frames_per_batch=100)
+    try:
+        batch = next(iter(collector))
+    finally:
+        collector.shutdown()
+        session.close()
+    assert [type(t).__name__ for t in env.transform] == before
+    assert "is_init" not in batch.keys()

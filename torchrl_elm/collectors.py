@@ -33,14 +33,19 @@ from torchrl_elm.pipeline import make_env
 def make_collector(cfg: TrainConfig, env: EnvBase, policy, *, frames_per_batch: int) -> BaseCollector:
     """An endless (``total_frames=-1``) collector of ``frames_per_batch`` frames a batch: on ``env``
     with one collector, else a ``MultiSyncCollector`` of ``cfg.collectors`` workers (their
-    batches stacked, worker-major), started with SIGINT blocked."""
+    batches stacked, worker-major), started with SIGINT blocked.
+
+    The policies (Q-value actors, no recurrent state) need no env transforms, so none is
+    registered: TorchRL's registration would append an ``InitTracker`` to ``env``, which then
+    writes ``is_init`` at every step and makes the collector rebuild the env's specs (~0.1 s on a
+    pixel env, a fifth of a recognition task's time to threshold)."""
     if cfg.collectors == 1:
         return Collector(env, policy, frames_per_batch=frames_per_batch, total_frames=-1,
-                         auto_register_policy_transforms=True)
+                         auto_register_policy_transforms=False)
     makers = [partial(worker_env, cfg, seed) for seed in env_seeds(cfg, rank())[1]]
     with _sigint_blocked():
         return MultiSyncCollector(makers, policy, frames_per_batch=frames_per_batch, total_frames=-1,
-                                  cat_results="stack", auto_register_policy_transforms=True)
+                                  cat_results="stack", auto_register_policy_transforms=False)
 
 
 def sync_workers(collector: BaseCollector | None) -> None:
