@@ -1,8 +1,9 @@
 # DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
 # settings, image size and evaluation protocol as this task's ELM recipes.
-# Tuned: the pick of its own sweep (lr x updates per batch x network, 3 seeds), median 6.0 s to
-# the threshold against 9.2 s for the object-sorting pick it held before;
-# recipes/results/dqn_sweep/rock_paper_scissors.md.
+# Tuned: the pick of its sweeps (lr x updates per batch x network x warm-up, 3 seeds): with a
+# 260-frame warm-up (the ELM's first evaluation point), the small network and 50 updates per batch,
+# median 2.4 s to the threshold against 6.0 s with the 2,000-frame warm-up it held before;
+# recipes/results/dqn_sweep/rock_paper_scissors.md and rock_paper_scissors_warmup260.md.
 env: torchrl_elm/RockPaperScissors-v0
 env_kwargs: {}  # the env's defaults: a uniform opponent, its current gesture shown
 image_size: 32
@@ -13,10 +14,10 @@ lr: 0.001
 batch_size: 64
 frames_per_batch: 200
 num_envs: 20  # as this task's ELM recipes: batched collection costs no frames
-updates_per_batch: 12
+updates_per_batch: 50
 target_update_interval: 250
 max_grad_norm: 10.0
-init_random_frames: 2000
+init_random_frames: 260
 buffer_size: 50000
 eval_first: 250
 eval_interval: 1000

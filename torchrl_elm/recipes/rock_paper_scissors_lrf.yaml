@@ -2,10 +2,10 @@ env: torchrl_elm/RockPaperScissors-v0
 env_kwargs: {}  # the env's defaults: a uniform opponent, its current gesture shown
 image_size: 32
 model: lrf
-# 32 maps (3,200 features): 16 maps passed as fast but held out a success of 0.72 against the
-# DQN's 0.87 (seeds 0-4: 0.65-0.85); 32 maps held out 0.80-1.00 (mean 0.89). Solved in the kernel
-# (dual) form while actions hold under 1,600 transitions, so the wider layer costs little.
-model_kwargs: {num_maps: 32, filter_size: 5, pool_size: 3, pool_stride: 3}
+# 64 maps (6,400 features): 16 maps held out a success of 0.72 (seeds 0-4), 32 maps 0.89, 64 maps
+# 0.98, all passing at 500 frames. Solved in the kernel (dual) form while actions hold under
+# 3,200 transitions, so the wider layer costs little.
+model_kwargs: {num_maps: 64, filter_size: 5, pool_size: 3, pool_stride: 3}
 ridge: 0.001
 frames_per_batch: 500
 num_envs: 20
