@@ -353,6 +353,20 @@ def test_few_rows_solve_in_kernel_form_to_the_gram_s_beta(per_output, weighted):
     torch.testing.assert_close(kernel.gram, gram.gram, rtol=1e-12, atol=1e-12)  # reading it does
 
 
+def test_a_head_saved_in_kernel_form_resumes_in_kernel_form_to_the_same_beta():
+    phi, action, targets = torch.randn(30, 80, dtype=f64), torch.randint(0, 3, (30,)), torch.randn(30, dtype=f64)
+    head = LstsqHead(in_features=80, out_features=3, per_output=True, ridge=1e-2)
+    head.add_rows_(phi[:20], action[:20])
+    state = head.state_dict()  # rows held: no (3, 81, 81) Gram in it
+    assert state["stats.gram"].numel() == 0 and head.stats.held_rows() is not None
+    resumed = LstsqHead(in_features=80, out_features=3, per_output=True, ridge=1e-2)
+    resumed.load_state_dict(state)
+    for h in (head, resumed):
+        h.add_rows_(phi[20:], action[20:]).accumulate(phi, targets, action=action, targets_only=True)
+    assert resumed.stats.held_rows() is not None
+    torch.testing.assert_close(resumed.solve_().beta, head.solve_().beta, rtol=1e-12, atol=1e-12)
+
+
 def test_the_kernel_form_gives_way_to_the_gram_past_its_rows_and_for_other_solvers():
     phi, action = torch.randn(30, 20, dtype=f64), torch.zeros(30, dtype=torch.long)
     head = LstsqHead(in_features=20, out_features=2, per_output=True)

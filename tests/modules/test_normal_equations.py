@@ -214,7 +214,7 @@ def test_held_rows_give_the_statistics_of_a_formed_gram(grouped, weighted):
     assert held.held_rows() is None
 
 
-def test_holding_ends_past_its_rows_on_removal_and_on_saving_and_resumes_after_reset():
+def test_holding_ends_past_its_rows_and_on_removal_and_resumes_after_reset():
     phi, index = torch.randn(30, 6, dtype=f64), torch.zeros(30, dtype=torch.long)
     held, formed = held_and_formed()
     for stats in (held, formed):
@@ -230,12 +230,38 @@ def test_holding_ends_past_its_rows_on_removal_and_on_saving_and_resumes_after_r
     assert held.held_rows() is None
     expected = torch.cat([phi[2:5], torch.ones(3, 1, dtype=f64)], 1)
     torch.testing.assert_close(held.gram[0], expected.T @ expected, rtol=1e-12, atol=1e-12)
-    held.reset_().add_rows_(phi[:5], index=index[:5])
-    state = held.state_dict()  # a checkpoint holds the whole Gram
-    assert held.held_rows() is None
-    restored = NormalEquations(in_features=6, groups=3, hold_rows=20)
-    restored.load_state_dict(state)
-    assert restored.held_rows() is None
-    torch.testing.assert_close(restored.gram, held.gram, rtol=0, atol=0)
     with pytest.raises(ValueError, match="hold_rows must be a non-negative int, got -2"):
         NormalEquations(in_features=6, hold_rows=-2)
+
+
+def test_a_state_dict_saves_the_held_rows_instead_of_their_gram_and_loads_them_held_or_formed(tmp_path):
+    phi, t = torch.randn(8, 6, dtype=f64), torch.randn(8, 1, dtype=f64)
+    index = torch.tensor([0, 0, 2, 0, 2, 0, 2, 0])
+    held = NormalEquations(in_features=6, groups=3, hold_rows=20).add_rows_(phi, t, index=index)
+    state = held.state_dict()
+    assert held.held_rows() is not None  # saving does not form the Gram
+    assert state["gram"].numel() == 0
+    assert [tuple(state[f"held_rows.{k}"].shape) for k in range(3)] == [(5, 7), (0, 7), (3, 7)]
+    torch.save(state, tmp_path / "held.pt")
+    state = torch.load(tmp_path / "held.pt")
+    expected = NormalEquations(in_features=6, groups=3).add_rows_(phi, t, index=index)
+    still_held = NormalEquations(in_features=6, groups=3, hold_rows=20)
+    still_held.load_state_dict(state.copy())
+    for k, rows in enumerate(still_held.held_rows()):
+        torch.testing.assert_close(rows, held.held_rows()[k], rtol=0, atol=0)
+    formed = NormalEquations(in_features=6, groups=3).add_rows_(phi[:2], index=index[:2])  # a Gram to replace
+    formed.load_state_dict(state.copy())  # it holds no rows: their Gram is formed
+    for stats in (still_held, formed):
+        for name in NormalEquations.BUFFERS:
+            torch.testing.assert_close(getattr(stats, name), getattr(expected, name), rtol=1e-12, atol=1e-12)
+    assert formed.held_rows() is None
+    too_few = NormalEquations(in_features=6, groups=3, hold_rows=4)  # group 0's 5 rows are over its 4
+    too_few.load_state_dict(state.copy())
+    assert too_few.held_rows() is None
+    torch.testing.assert_close(too_few.gram, expected.gram, rtol=1e-12, atol=1e-12)
+    narrow = NormalEquations(in_features=5, groups=3, hold_rows=20)
+    with pytest.raises(RuntimeError, match=r"held_rows: expected 3 tensors of shape \(N, 6\), got shapes "
+                                           r"\[\(5, 7\), \(0, 7\), \(3, 7\)\]"):
+        narrow.load_state_dict(state.copy())
+    with pytest.raises(RuntimeError, match=r"gram: expected an empty Gram beside held rows, got shape \(3, 7, 7\)"):
+        NormalEquations(in_features=6, groups=3, hold_rows=20).load_state_dict({**state, "gram": expected.gram})

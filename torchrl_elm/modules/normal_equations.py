@@ -52,8 +52,9 @@ class NormalEquations(nn.Module):
     With ``hold_rows=R`` the rows themselves are kept, and their Gram not formed, while no group
     holds more than R of them (:meth:`held_rows`): a solver that works from the rows (the kernel
     form, :class:`~torchrl_elm.solvers.KernelRidgeFactor`) then never pays the O(N·L²) products.
-    Reading ``gram`` — and saving, decaying, all-reducing or removing rows — forms the Gram of the
-    held rows first and ends the holding until :meth:`reset_`; the statistics are the same either way.
+    Reading ``gram`` — and all-reducing or removing rows — forms the Gram of the held rows first
+    and ends the holding until :meth:`reset_`; the statistics are the same either way. Decaying
+    scales the held rows, and a ``state_dict`` saves them in place of the Gram.
 
     Args:
         in_features: feature dimension L.
@@ -166,8 +167,16 @@ class NormalEquations(nn.Module):
         return self._buffers["gram"]
 
     def _save_to_state_dict(self, destination, prefix, keep_vars) -> None:
-        self._form_held_gram()  # a checkpoint holds the whole Gram
+        """While rows are held, the ``state_dict`` holds them (``held_rows.<k>``) and an empty
+        ``gram``: the Gram buffer is all zeros then, and K·L'² entries can be far more than the
+        rows (6,400 features, 3 actions: 1 GB against 26 MB for 500 rows). Loading it holds
+        the rows again, or forms their Gram where the module holds none."""
         super()._save_to_state_dict(destination, prefix, keep_vars)
+        rows = self.held_rows()
+        if rows is not None:
+            destination[prefix + "gram"] = self._gram_sum.new_zeros(0)
+            for k, r in enumerate(rows):
+                destination[f"{prefix}held_rows.{k}"] = r
 
     @property
     def gram_version(self) -> int:
@@ -187,9 +196,33 @@ class NormalEquations(nn.Module):
     def _gram_changed(self) -> None:
         self._gram_version += 1
 
-    def _load_from_state_dict(self, *args, **kwargs) -> None:
-        self._held = None  # the loaded Gram holds every row
-        super()._load_from_state_dict(*args, **kwargs)
+    def _load_from_state_dict(self, state_dict, prefix, local_metadata, strict, missing_keys, unexpected_keys,
+                              error_msgs) -> None:
+        keys = [f"{prefix}held_rows.{k}" for k in range(self.groups)]
+        held = [state_dict.pop(key) for key in keys if key in state_dict]
+        gram_key = prefix + "gram"
+        if held:  # saved while holding: an empty Gram and every group's rows
+            shapes = [tuple(r.shape) for r in held]
+            if len(held) != self.groups or any(len(sh) != 2 or sh[1] != self.width for sh in shapes):
+                error_msgs.append(f"{prefix}held_rows: expected {self.groups} tensors of shape (N, {self.width}), "
+                                  f"got shapes {shapes}")
+                return
+            if gram_key in state_dict and state_dict[gram_key].numel():
+                error_msgs.append(f"{gram_key}: expected an empty Gram beside held rows, "
+                                  f"got shape {tuple(state_dict[gram_key].shape)}")
+                return
+            state_dict.pop(gram_key, None)
+        fresh_zeros = self._held is not None  # holding: the Gram buffer is zeros already
+        self._held = None  # a loaded Gram holds every row
+        super()._load_from_state_dict(state_dict, prefix, local_metadata, strict, missing_keys, unexpected_keys,
+                                      error_msgs)
+        if held:
+            missing_keys[:] = [key for key in missing_keys if key != gram_key]
+            if not fresh_zeros:
+                self._gram_sum.zero_()
+            self._held = [[r.to(self._gram_sum)] for r in held]
+            if not self.hold_rows or max(r.shape[0] for r in held) > self.hold_rows:
+                self._form_held_gram()
         self._gram_changed()
 
     # ------------------------------------------------------------------ validation
