@@ -1,8 +1,9 @@
 # DQN baseline: TorchRL's DQNLoss (double DQN) with Adam and a hard target update, on the same env
 # settings, image size and evaluation protocol as this task's ELM recipes.
-# Tuned: the pick of its own sweep (lr x updates per batch x network, 3 seeds), median 38.9 s to
-# the threshold against 69.0 s for the configured DQN of BENCHMARKS.md it held before (Adam 5e-4,
-# the default network); recipes/results/dqn_sweep/target_reach.md.
+# Tuned: the pick of its sweeps (lr x updates per batch x network, then warm-up {260, 1,000,
+# 2,000} x updates {50, 100}, 3 seeds each): the small network, 50 updates per batch and a
+# 1,000-frame warm-up, median 22.4 s to the threshold against 45.0 s with 2,000 in the same sweep;
+# recipes/results/dqn_sweep/target_reach.md and target_reach_warmup.md.
 env: torchrl_elm/TargetReach-v0
 env_kwargs: {links: 2, joint_steps: 8, success_radius: 0.25, num_targets: 4, max_episode_steps: 20}
 image_size: 32
@@ -16,7 +17,7 @@ num_envs: 1  # as this task's ELM recipes: batched collection costs no frames
 updates_per_batch: 50
 target_update_interval: 250
 max_grad_norm: 10.0
-init_random_frames: 2000
+init_random_frames: 1000
 buffer_size: 50000
 eval_first: 250
 eval_interval: 1000
