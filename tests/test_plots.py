@@ -73,6 +73,21 @@ def test_plot_curves_takes_curves_built_by_hand(tmp_path):
     assert path.read_bytes().startswith(PNG_MAGIC)
 
 
+def test_seconds_under_one_are_labelled_as_decimals(tmp_path):
+    from matplotlib.figure import Figure
+
+    import torchrl_elm.plots as plots
+
+    fast = Curve("lrf", frames=np.array([260, 520]), seconds=np.array([0.2, 0.45]),
+                 metrics={"return_mean": np.array([8.0, 10.0])})
+    fig = Figure()
+    ax = fig.add_subplot()
+    plots._draw(ax, {"lrf": [fast]}, "seconds", "return_mean")
+    labels = [t.get_text() for t in ax.get_xticklabels(minor=True) + ax.get_xticklabels() if t.get_text()]
+    assert "0.2" in labels and "0.3" in labels, labels
+    assert not any("e" in label for label in labels), labels  # no 2e−01
+
+
 def test_bad_curves_and_arguments():
     with pytest.raises(ValueError, match="one value per evaluation"):
         Curve("a", frames=np.array([1, 2]), seconds=np.array([1.0]), metrics={"return_mean": np.array([1.0, 2.0])})

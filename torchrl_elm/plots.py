@@ -188,8 +188,6 @@ def _draw(ax, groups: Mapping[str, Sequence[Curve]], axis: XAxis, metric: str, t
     ``colors`` maps labels to colours (the same model, the same colour in every panel); by default
     the groups take the colour cycle in order.
     """
-    from matplotlib.ticker import LogFormatter
-
     for index, (label, members) in enumerate(groups.items()):
         members = [c for c in members if metric in c.metrics]
         if not members:
@@ -201,13 +199,25 @@ def _draw(ax, groups: Mapping[str, Sequence[Curve]], axis: XAxis, metric: str, t
         ax.fill_between(xs, low, high, step="post", alpha=0.2, color=color, linewidth=0)
     if axis == "seconds":
         ax.set_xscale("log")
-        ax.xaxis.set_major_formatter(LogFormatter(labelOnlyBase=False))
-        ax.xaxis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
+        ax.xaxis.set_major_formatter(_decimal_log_formatter(labelOnlyBase=False))
+        ax.xaxis.set_minor_formatter(_decimal_log_formatter(labelOnlyBase=False, minor_thresholds=(2, 0.5)))
     ax.set_xlabel(_X_LABELS[axis])
     ax.set_ylabel(METRICS.get(metric, metric))
     if title is not None:
         ax.set_title(title, fontsize="medium")
     ax.grid(alpha=0.3)
+
+
+def _decimal_log_formatter(**kwargs):
+    """matplotlib's ``LogFormatter`` (which ticks it labels) writing each label as ``%g``: 0.2, not
+    2e-01, so the labels of a run under a second do not run into each other."""
+    from matplotlib.ticker import LogFormatter
+
+    class DecimalLogFormatter(LogFormatter):
+        def _num_to_string(self, x, vmin, vmax):
+            return f"{x:g}"
+
+    return DecimalLogFormatter(**kwargs)
 
 
 def _figure(n_rows: int, n_cols: int):
