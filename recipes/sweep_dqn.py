@@ -2,6 +2,10 @@
 
     python recipes/sweep_dqn.py object_sorting maze --seeds 0 1 2 --jobs 2
     python recipes/sweep_dqn.py maze --grid lr=0.0005,0.001 updates_per_batch=12,50 --resume
+    python recipes/sweep_dqn.py object_sorting --grid lr=0.001 init_random_frames=260,2000
+
+Any other config key is an axis too (``--grid KEY=V1,V2``): the warm-up, ``init_random_frames``,
+was swept so, down to the ELM recipes' first evaluation point (recipes/README.md).
 
 Every setting of the grid is the task's ``<task>_dqn`` recipe with ``--set`` overrides, run by
 ``recipes/run_recipes.py`` into ``OUT/<task>/<setting>/``. Settings are ranked by their median
