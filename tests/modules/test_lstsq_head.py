@@ -180,7 +180,7 @@ def test_same_data_gives_bit_identical_beta_and_state_dict_round_trips():
     c.load_state_dict(a.state_dict())
     assert torch.equal(c.predict(phi), a.predict(phi))
     c.accumulate(phi, t).solve_()  # the statistics came along too: twice the same data
-    assert torch.equal(c.gram, 2 * a.gram)
+    torch.testing.assert_close(c.gram, 2 * a.gram, rtol=1e-14, atol=0)  # added in place: rounding only
     assert list(a.parameters()) == []
 
 

@@ -16,7 +16,7 @@ from torch import Tensor
 
 from torchrl_elm import ridge_selection as rs
 from torchrl_elm.modules.normal_equations import NormalEquations
-from torchrl_elm.solvers import SOLVERS, KernelRidgeFactor, RidgeFactor, SolverName
+from torchrl_elm.solvers import SOLVERS, KernelRidgeFactor, RidgeFactor, SolverName, all_finite
 
 
 def _check_positive(name: str, value: float) -> float:
@@ -383,10 +383,11 @@ class LstsqHead(TensorDictModuleBase):
                 scale = 1.0 / math.sqrt(float(n))  # the system is G/n + λD
                 factor = KernelRidgeFactor([r * scale for r in held], ridge * self._penalty_shape())
             else:
-                if not torch.isfinite(self.gram).all():
+                if not all_finite(self.gram):
                     raise ValueError(f"the Gram matrix overflowed {self.gram.dtype} (its entries are not finite): "
                                      "the features are too large; scale or standardise them")
-                factor = RidgeFactor(self.gram / n, ridge * self._penalty_shape(), solver=solver, rcond=self.rcond)
+                factor = RidgeFactor(self.gram, ridge * self._penalty_shape(), solver=solver, scale=1.0 / float(n),
+                                     rcond=self.rcond)
             self._factor = (key, factor)
         prior_stack = self._prior_stack() if use_prior else None
         solution = self._factor[1].solve(self.rhs / n, prior_stack)

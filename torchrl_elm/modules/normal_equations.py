@@ -356,8 +356,10 @@ class NormalEquations(nn.Module):
                 if hold:
                     for k in group_ids:
                         self._held[k].append(phi)
+                elif len(group_ids) == 1:  # in place: no L'×L' temporaries
+                    self._gram_sum[group_ids[0]].addmm_(phi.T, phi, alpha=sign)
                 else:
-                    self._gram_sum[groups] += sign * (phi.T @ phi)
+                    self._gram_sum.add_(phi.T @ phi, alpha=sign)
                 if targets is not None:
                     t_root = t[sel] if root is None else t[sel] * root
                     self.rhs[groups] += (t_root.T @ phi).reshape(-1, self.outputs, self.width).transpose(1, 2)
