@@ -159,7 +159,7 @@ class NormalEquations(nn.Module):
         for k, r in enumerate(rows or []):
             for start in range(0, r.shape[0], CHUNK_ROWS):
                 chunk = r[start : start + CHUNK_ROWS]
-                self._gram_sum[k] += chunk.T @ chunk
+                self._gram_sum[k].addmm_(chunk.T, chunk)  # in place, as _update_gram adds rows
 
     @property
     def _gram_sum(self) -> Tensor:
