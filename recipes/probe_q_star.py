@@ -28,26 +28,20 @@ from pathlib import Path
 import gymnasium
 import torch
 from tensordict import TensorDict
-from torchrl.envs import GrayScale, ToTensorImage
 
 import envs  # noqa: F401  (registers the project's env ids)
 from envs.oracle import ShortestPathOracle
 from torchrl_elm.config import load_config
 from torchrl_elm.machine import machine_info
 from torchrl_elm.modules import LstsqHead
-from torchrl_elm.pipeline import make_encoder
+from torchrl_elm.pipeline import image_transforms, make_encoder
 from torchrl_elm.recipes import config_file
-from torchrl_elm.transforms import Resize
 
 
 def observations(raw, cfg) -> torch.Tensor:
-    """The pipeline's image transforms (ToTensorImage, GrayScale, Resize) on uint8 HWC frames."""
+    """The pipeline's image transforms (``image_transforms``: ToTensorImage … GaussianBlur) on uint8 HWC frames."""
     td = TensorDict(pixels=torch.as_tensor(raw), batch_size=[len(raw)])
-    transforms = [ToTensorImage(in_keys=["pixels"])]
-    if cfg.grayscale:
-        transforms.append(GrayScale(in_keys=["pixels"]))
-    transforms.append(Resize(cfg.image_size, cfg.image_size, in_keys=["pixels"]))
-    for t in transforms:
+    for t in image_transforms(cfg, "pixels", tuple(raw.shape[1:])):
         td = t(td)
     return td["pixels"]
 

@@ -58,6 +58,10 @@ class TrainConfig:
     """Pixel observations are resized to ``image_size`` × ``image_size``."""
     grayscale: bool = False
     """Convert pixel observations to one channel."""
+    blur_sigma: float | None = None
+    """Blur pixel observations (after resizing) with a Gaussian of this many pixels
+    (:class:`~torchrl_elm.transforms.GaussianBlur`); None: no blur. Random features of blurred
+    frames vary smoothly with where things are (the arm: README, *Blurred frames*)."""
     frame_stack: int = 1
     """Number of stacked frames (CatFrames) for tasks where history matters."""
     discretize: int | None = None
@@ -314,6 +318,8 @@ def validate(cfg: TrainConfig) -> None:
         raise ConfigError(f"seed must be in [0, 2**32), got {cfg.seed!r}")
     if cfg.ridge <= 0:
         raise ConfigError(f"ridge must be > 0, got {cfg.ridge!r}")
+    if cfg.blur_sigma is not None and not 0 < cfg.blur_sigma < math.inf:
+        raise ConfigError(f"blur_sigma must be a positive number of pixels or None, got {cfg.blur_sigma!r}")
     if not 0 <= cfg.gamma <= 1:
         raise ConfigError(f"gamma must be in [0, 1], got {cfg.gamma!r}")
     if not 0 <= cfg.advantage_learning < 1:

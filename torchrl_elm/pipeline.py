@@ -43,7 +43,7 @@ from torchrl_elm.env_wrappers import make_gym_env
 from torchrl_elm.models import MODELS
 from torchrl_elm.modules import FeatureModule, LstsqHead, QNetwork, Standardized
 from torchrl_elm.objectives import LstsqQLoss
-from torchrl_elm.transforms import Resize
+from torchrl_elm.transforms import GaussianBlur, Resize
 
 
 @contextmanager
@@ -141,8 +141,30 @@ def observation_key(cfg: TrainConfig, env: EnvBase) -> str:
     raise ConfigError(f"cannot tell which observation to use among {keys}: pass --obs-key")
 
 
+def image_transforms(cfg: TrainConfig, key: NestedKey, frame_shape: tuple[int, ...]) -> list[Transform]:
+    """The transforms that turn uint8 ``(H, W, C)`` frames into the encoder's input, in order.
+
+    ToTensorImage, GrayScale (``cfg.grayscale``), Resize (unless the frames already have
+    ``cfg.image_size``), GaussianBlur (``cfg.blur_sigma``): what :func:`make_env` applies, and
+    what a script that renders frames itself applies to see what training sees.
+
+    Example:
+        >>> from torchrl_elm.config import load_config
+        >>> [type(t).__name__ for t in image_transforms(load_config(blur_sigma=2.0), "pixels", (64, 64, 3))]
+        ['ToTensorImage', 'Resize', 'GaussianBlur']
+    """
+    transforms: list[Transform] = [ToTensorImage(in_keys=[key])]
+    if cfg.grayscale:
+        transforms.append(GrayScale(in_keys=[key]))
+    if tuple(frame_shape[:2]) != (cfg.image_size, cfg.image_size):
+        transforms.append(Resize(cfg.image_size, cfg.image_size, in_keys=[key]))
+    if cfg.blur_sigma is not None:
+        transforms.append(GaussianBlur(cfg.blur_sigma, in_keys=[key]))
+    return transforms
+
+
 def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1, evaluation: bool = False) -> TransformedEnv:
-    """GymWrapper + TorchRL transforms (images: ToTensorImage, GrayScale, Resize, CatFrames).
+    """GymWrapper + TorchRL transforms (images: :func:`image_transforms`, then CatFrames).
 
     A continuous ``Box`` action of any dimension becomes one discrete action set, the product of
     ``cfg.discretize`` bins per dimension (:class:`~torchrl_elm.action_product.ProductActionDiscretizer`).
@@ -155,14 +177,11 @@ def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1, evaluation: bool
     base = _base_env(cfg, num_envs, evaluation=evaluation)
     key = observation_key(cfg, base)
     spec = base.observation_spec_unbatched[key]
-    transforms = []
     is_image = spec.dtype == torch.uint8 and len(spec.shape) == 3 and spec.shape[-1] in (1, 3, 4)
-    if is_image:
-        transforms.append(ToTensorImage(in_keys=[key]))
-        if cfg.grayscale:
-            transforms.append(GrayScale(in_keys=[key]))
-        if tuple(spec.shape[:2]) != (cfg.image_size, cfg.image_size):
-            transforms.append(Resize(cfg.image_size, cfg.image_size, in_keys=[key]))
+    if not is_image and cfg.blur_sigma is not None:
+        raise ConfigError(f"blur_sigma={cfg.blur_sigma} blurs images, but {cfg.env!r}'s observation {key!r} is "
+                          f"{spec.dtype} of shape {tuple(spec.shape)}, not a uint8 (H, W, C) image")
+    transforms = image_transforms(cfg, key, tuple(spec.shape)) if is_image else []
     if cfg.frame_stack > 1:
         transforms.append(CatFrames(N=cfg.frame_stack, dim=-3 if is_image else -1, in_keys=[key]))
     action_spec = base.action_spec_unbatched

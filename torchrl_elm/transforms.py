@@ -2,7 +2,8 @@
 
 TorchRL's own :class:`torchrl.envs.transforms.Resize` (like ``Crop`` and ``CenterCrop``) imports
 torchvision, which cannot be installed beside the CPU build of torch this project pins. The
-:class:`Resize` here is a drop-in replacement built on :func:`torch.nn.functional.interpolate`.
+:class:`Resize` here is a drop-in replacement built on :func:`torch.nn.functional.interpolate`;
+:class:`GaussianBlur` low-pass filters frames (TorchRL has none; torchvision's needs torchvision).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from torchrl.data import Composite, TensorSpec
 from torchrl.data.tensor_specs import ContinuousBox
 from torchrl.envs.transforms import ObservationTransform
 
-__all__ = ["INTERPOLATION_MODES", "Resize"]
+__all__ = ["INTERPOLATION_MODES", "GaussianBlur", "Resize"]
 
 InterpolationMode = Literal["nearest", "nearest-exact", "bilinear", "bicubic", "area"]
 
@@ -228,3 +229,106 @@ class Resize(ObservationTransform):
             f"interpolation={self.interpolation!r}, in_keys={self.in_keys}, "
             f"out_keys={self.out_keys})"
         )
+
+
+def gaussian_kernel(sigma: float) -> torch.Tensor:
+    """The normalised 1-D Gaussian of standard deviation ``sigma``, truncated at ``ceil(3 * sigma)``.
+
+    Example:
+        >>> gaussian_kernel(1.0).shape, round(float(gaussian_kernel(1.0).sum()), 12)
+        (torch.Size([7]), 1.0)
+    """
+    radius = max(1, math.ceil(3 * sigma))
+    t = torch.arange(-radius, radius + 1, dtype=torch.float64)
+    kernel = torch.exp(-(t**2) / (2 * sigma**2))
+    return kernel / kernel.sum()
+
+
+class GaussianBlur(ObservationTransform):
+    """Blurs pixel observations of shape ``(..., C, H, W)`` with a Gaussian of ``sigma`` pixels.
+
+    A separable convolution per channel, the border extended by replication, so a blurred image
+    keeps the input's range (every output pixel is a weighted mean of input pixels) and its spec
+    is unchanged. Random-feature encoders see an object's position through the weights at the
+    pixels it covers; i.i.d. weights make that a function of position as rough as white noise,
+    blurred frames make it smooth, so features generalise between nearby positions (the arm:
+    README, *Blurred frames*). Integer frames are blurred in floating point, rounded and cast back.
+
+    Args:
+        sigma (float): standard deviation in pixels of the image it receives (after ``Resize``).
+        in_keys (sequence of NestedKey, optional): entries to blur. Defaults to ``["pixels"]``.
+        out_keys (sequence of NestedKey, optional): entries to write. Defaults to ``in_keys``.
+
+    Raises:
+        ValueError: if ``sigma`` is not a positive finite number; at call time, if an image has
+            fewer than 3 dims.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from torchrl_elm.transforms import GaussianBlur
+        >>> dot = torch.zeros(1, 9, 9)
+        >>> dot[0, 4, 4] = 1.0
+        >>> out = GaussianBlur(1.0)(TensorDict({"pixels": dot}))["pixels"]
+        >>> out.shape, round(float(out.sum()), 6), bool(out[0, 4, 4] < 1)
+        (torch.Size([1, 9, 9]), 1.0, True)
+    """
+
+    def __init__(
+        self,
+        sigma: float,
+        in_keys: Sequence[NestedKey] | None = None,
+        out_keys: Sequence[NestedKey] | None = None,
+    ) -> None:
+        if isinstance(sigma, bool) or not isinstance(sigma, (int, float)) or not math.isfinite(sigma) or sigma <= 0:
+            raise ValueError(f"GaussianBlur: sigma must be a positive finite number of pixels, got {sigma!r}.")
+        if in_keys is None:
+            in_keys = ["pixels"]
+        if out_keys is None:
+            out_keys = copy(in_keys)
+        super().__init__(in_keys=in_keys, out_keys=out_keys)
+        self.sigma = float(sigma)
+        self.register_buffer("kernel", gaussian_kernel(self.sigma), persistent=False)
+
+    def _blur(self, x: torch.Tensor) -> torch.Tensor:
+        channels, radius = x.shape[1], self.kernel.numel() // 2
+        kernel = self.kernel.to(x.dtype)
+        rows = kernel.view(1, 1, 1, -1).expand(channels, 1, 1, -1)
+        x = F.conv2d(F.pad(x, (radius, radius, 0, 0), mode="replicate"), rows, groups=channels)
+        return F.conv2d(F.pad(x, (0, 0, radius, radius), mode="replicate"), rows.transpose(-1, -2), groups=channels)
+
+    def _apply_transform(self, observation: torch.Tensor) -> torch.Tensor:
+        if observation.ndim < 3:
+            raise ValueError(
+                f"GaussianBlur expects images of shape (..., C, H, W) with at least 3 dims, got shape "
+                f"{tuple(observation.shape)}."
+            )
+        dtype = observation.dtype
+        if dtype == torch.bool or dtype.is_complex:
+            raise TypeError(f"GaussianBlur: cannot blur a {dtype} image.")
+        lead, chw = observation.shape[:-3], observation.shape[-3:]
+        x = observation.reshape(math.prod(lead), *chw)
+        compute = dtype if dtype in (torch.float32, torch.float64) else torch.float32
+        y = self._blur(x.to(compute))
+        if not dtype.is_floating_point:
+            info = torch.iinfo(dtype)
+            y = y.round_().clamp_(info.min, info.max)
+        return y.to(dtype).reshape(*lead, *chw)
+
+    def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
+        """The spec as it is: a blurred image has the input's shape, dtype and range."""
+        return observation_spec
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        # Without this the first observation of each episode would come out sharp.
+        previous = self.missing_tolerance
+        self.set_missing_tolerance(True)
+        try:
+            return self._call(tensordict_reset)
+        finally:
+            self.set_missing_tolerance(previous)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(sigma={self.sigma}, in_keys={self.in_keys}, out_keys={self.out_keys})"
