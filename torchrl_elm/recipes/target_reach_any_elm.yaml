@@ -1,0 +1,14 @@
+# Tier "default" for the plain ELM: the arm at the env's own settings (any target, 24 joint steps,
+# radius 0.1, 100 steps) on target_reach_any_kpelm's protocol, with 4,096 tanh random features of
+# frames blurred by a Gaussian of 5 pixels (blur_sigma). Sharp frames give i.i.d. random weights
+# a white-noise response to where the hand and the target are: the exact Q* fitted with 41%
+# optimal actions (recipes/probe_q_star.py, 20,000 states), and the bare line held out 0.0.
+# Blurred by 2, 3, 5, 8 pixels: 65%, 76%, 84%, 83% (89% with 40,000 states, 92% with 80,000).
+# Trained so it learns most of the task, not to the bar: 1/5 seeds, held out 0.72 on average
+# (0.74 on 100 episodes; recipes/README.md, Blurred frames); a longer schedule, larger batches or
+# shorter training episodes did no better (seed 0), and H-ELM so held out 0.7.
+extends: target_reach_any_kpelm
+model: elm
+model_kwargs: {num_features: 4096}
+standardize: true
+blur_sigma: 5.0
