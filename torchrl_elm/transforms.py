@@ -47,7 +47,22 @@ def _positive_size(value: object, name: str) -> int:
     return size
 
 
-class Resize(ObservationTransform):
+class _FrameTransform(ObservationTransform):
+    """An observation transform that also transforms the first frame of every episode."""
+
+    def _reset(
+        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
+    ) -> TensorDictBase:
+        # Without this the first observation of each episode would come out untransformed.
+        previous = self.missing_tolerance
+        self.set_missing_tolerance(True)
+        try:
+            return self._call(tensordict_reset)
+        finally:
+            self.set_missing_tolerance(previous)
+
+
+class Resize(_FrameTransform):
     """Resizes pixel observations of shape ``(..., C, H, W)`` without torchvision.
 
     Same constructor and output shapes as TorchRL's :class:`~torchrl.envs.transforms.Resize`,
@@ -212,17 +227,6 @@ class Resize(ObservationTransform):
                 )
         return observation_spec
 
-    def _reset(
-        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
-    ) -> TensorDictBase:
-        # Without this the first observation of each episode would come out unresized.
-        previous = self.missing_tolerance
-        self.set_missing_tolerance(True)
-        try:
-            return self._call(tensordict_reset)
-        finally:
-            self.set_missing_tolerance(previous)
-
     def __repr__(self) -> str:
         return (
             f"{type(self).__name__}(w={self.w}, h={self.h}, "
@@ -244,7 +248,7 @@ def gaussian_kernel(sigma: float) -> torch.Tensor:
     return kernel / kernel.sum()
 
 
-class GaussianBlur(ObservationTransform):
+class GaussianBlur(_FrameTransform):
     """Blurs pixel observations of shape ``(..., C, H, W)`` with a Gaussian of ``sigma`` pixels.
 
     A separable convolution per channel, the border extended by replication, so a blurred image
@@ -318,17 +322,6 @@ class GaussianBlur(ObservationTransform):
     def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
         """The spec as it is: a blurred image has the input's shape, dtype and range."""
         return observation_spec
-
-    def _reset(
-        self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
-    ) -> TensorDictBase:
-        # Without this the first observation of each episode would come out sharp.
-        previous = self.missing_tolerance
-        self.set_missing_tolerance(True)
-        try:
-            return self._call(tensordict_reset)
-        finally:
-            self.set_missing_tolerance(previous)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(sigma={self.sigma}, in_keys={self.in_keys}, out_keys={self.out_keys})"
