@@ -194,7 +194,7 @@ class Agent:
         ``obs`` is what the Gymnasium env gives under the run's observation key
         (``gymnasium.make(env_id).reset()[0]``: e.g. a uint8 ``(H, W, 3)`` image or a float
         vector; the ``render()`` frame for ``from_pixels``); the run's TorchRL transforms
-        (ToTensorImage, GrayScale, Resize) are applied to it here.
+        (ToTensorImage, GrayScale, Resize, GaussianBlur) are applied to it here.
 
         Args:
             obs: one observation, or a batch of them stacked on a leading dim.

@@ -61,7 +61,7 @@ class TrainConfig:
     blur_sigma: float | None = None
     """Blur pixel observations (after resizing) with a Gaussian of this many pixels
     (:class:`~torchrl_elm.transforms.GaussianBlur`); None: no blur. Random features of blurred
-    frames vary smoothly with where things are (the arm: README, *Blurred frames*)."""
+    frames vary smoothly with where things are (the arm: recipes/README.md, *Blurred frames*)."""
     frame_stack: int = 1
     """Number of stacked frames (CatFrames) for tasks where history matters."""
     discretize: int | None = None

@@ -256,7 +256,8 @@ class GaussianBlur(_FrameTransform):
     is unchanged. Random-feature encoders see an object's position through the weights at the
     pixels it covers; i.i.d. weights make that a function of position as rough as white noise,
     blurred frames make it smooth, so features generalise between nearby positions (the arm:
-    README, *Blurred frames*). Integer frames are blurred in floating point, rounded and cast back.
+    recipes/README.md, *Blurred frames*). Integer frames are blurred in floating point, rounded
+    and cast back.
 
     Args:
         sigma (float): standard deviation in pixels of the image it receives (after ``Resize``).
