@@ -48,7 +48,32 @@ def _positive_size(value: object, name: str) -> int:
 
 
 class _FrameTransform(ObservationTransform):
-    """An observation transform that also transforms the first frame of every episode."""
+    """An observation transform of ``(..., C, H, W)`` frames, the first frame of every episode too."""
+
+    def _require_frames(self, observation: torch.Tensor) -> None:
+        if observation.ndim < 3:
+            raise ValueError(
+                f"{type(self).__name__} expects images of shape (..., C, H, W) with at least 3 dims, got shape "
+                f"{tuple(observation.shape)}."
+            )
+
+    def _map_frames(self, observation: torch.Tensor, fn, verb: str) -> torch.Tensor:
+        """``fn`` on the frames as one ``(N, C, H, W)`` float batch, back in the input's dtype and leading dims.
+
+        Floating frames are computed in their dtype (float16/bfloat16 in float32); integer
+        frames in floating point, then rounded and clamped back into the dtype.
+        """
+        dtype = observation.dtype
+        if dtype == torch.bool or dtype.is_complex:
+            raise TypeError(f"{type(self).__name__}: cannot {verb} a {dtype} image.")
+        lead, chw = observation.shape[:-3], observation.shape[-3:]
+        x = observation.reshape(math.prod(lead), *chw)
+        if dtype.is_floating_point:
+            y = fn(x.to(dtype if dtype in (torch.float32, torch.float64) else torch.float32))
+        else:
+            info = torch.iinfo(dtype)
+            y = fn(x.to(torch.float64 if info.bits > 16 else torch.float32)).round_().clamp_(info.min, info.max)
+        return y.to(dtype).reshape(*lead, *y.shape[1:])
 
     def _reset(
         self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase
@@ -167,26 +192,10 @@ class Resize(_FrameTransform):
         return F.interpolate(x, size=self.size, mode=self.interpolation)
 
     def _apply_transform(self, observation: torch.Tensor) -> torch.Tensor:
-        if observation.ndim < 3:
-            raise ValueError(
-                f"Resize expects images of shape (..., C, H, W) with at least 3 dims, got shape "
-                f"{tuple(observation.shape)}."
-            )
+        self._require_frames(observation)
         if observation.shape[-2:] == torch.Size(self.size):
             return observation
-        dtype = observation.dtype
-        if dtype == torch.bool or dtype.is_complex:
-            raise TypeError(f"Resize: cannot interpolate a {dtype} image.")
-        lead, chw = observation.shape[:-3], observation.shape[-3:]
-        x = observation.reshape(math.prod(lead), *chw)
-        if dtype.is_floating_point:
-            compute = dtype if dtype in (torch.float32, torch.float64) else torch.float32
-            return self._interpolate(x.to(compute)).to(dtype).reshape(*lead, *chw[:1], *self.size)
-        # Integer frames: resize in floating point, round and clamp back into the dtype.
-        info = torch.iinfo(dtype)
-        compute = torch.float64 if info.bits > 16 else torch.float32
-        y = self._interpolate(x.to(compute)).round_().clamp_(info.min, info.max).to(dtype)
-        return y.reshape(*lead, *chw[:1], *self.size)
+        return self._map_frames(observation, self._interpolate, "interpolate")
 
     def _resize_bound(self, bound: torch.Tensor, shape: torch.Size) -> torch.Tensor:
         flat = bound.reshape(-1)
@@ -303,22 +312,8 @@ class GaussianBlur(_FrameTransform):
         return F.conv2d(F.pad(x, (0, 0, radius, radius), mode="replicate"), rows.transpose(-1, -2), groups=channels)
 
     def _apply_transform(self, observation: torch.Tensor) -> torch.Tensor:
-        if observation.ndim < 3:
-            raise ValueError(
-                f"GaussianBlur expects images of shape (..., C, H, W) with at least 3 dims, got shape "
-                f"{tuple(observation.shape)}."
-            )
-        dtype = observation.dtype
-        if dtype == torch.bool or dtype.is_complex:
-            raise TypeError(f"GaussianBlur: cannot blur a {dtype} image.")
-        lead, chw = observation.shape[:-3], observation.shape[-3:]
-        x = observation.reshape(math.prod(lead), *chw)
-        compute = dtype if dtype in (torch.float32, torch.float64) else torch.float32
-        y = self._blur(x.to(compute))
-        if not dtype.is_floating_point:
-            info = torch.iinfo(dtype)
-            y = y.round_().clamp_(info.min, info.max)
-        return y.to(dtype).reshape(*lead, *chw)
+        self._require_frames(observation)
+        return self._map_frames(observation, self._blur, "blur")
 
     def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
         """The spec as it is: a blurred image has the input's shape, dtype and range."""
