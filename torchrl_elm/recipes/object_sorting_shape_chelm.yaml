@@ -1,9 +1,9 @@
 # Tier "default" with CH-ELM: sorting by SHAPE on object_sorting_shape_lrf's protocol, with the
-# digits-pretrained trunk (RGB input, as it was trained) and 4,096 H-ELM features, the H-ELM
-# autoencoder fitted on 5,000 warm-up frames. Fitted on the 500 of the LRF recipe's warm-up the
-# same encoder sat at 6.9-7.7 held out (seed 0, 12,500 to 50,500 frames) although it fits the
-# exact Q* with 89% optimal actions when its autoencoder sees 20,000 frames (probe_q_star.py);
-# with 5,000 seed 0 held out 8.9 and first passed at 13,000 frames (recipes/README.md).
+# digits-pretrained trunk (RGB input, as it was trained) and 4,096 H-ELM features. Raw [0, 1]
+# pixels, as the trunk saw them in its pre-training: with the per-pixel standardisation (CH-ELM's
+# default) the same run sat at 6.9-7.7 held out from 12,500 frames to its whole 60,000 (seed 0),
+# without it seed 0 passed at 8,500 frames and held out 8.4; 2,048 features passed later and held
+# out less (seeds 0, 1: 7.9, 7.6; recipes/README.md, Full difficulty).
 extends: object_sorting_shape_lrf
 model: chelm
 model_kwargs:
@@ -11,5 +11,3 @@ model_kwargs:
   helm: {hidden_sizes: [512], num_features: 4096, scale_s: 10.0}
 grayscale: false  # the trunk was pre-trained on RGB images
 standardize: false  # the trunk expects [0, 1] pixels
-init_random_frames: 5000
-encoder_fit_frames: 5000
