@@ -14,6 +14,11 @@ Usage::
     .venv/bin/python recipes/probe_q_star.py --config target_reach_helm
     .venv/bin/python recipes/probe_q_star.py --config target_reach_helm \\
         --set env_kwargs.num_targets=null --states 20000 40000
+    .venv/bin/python recipes/probe_q_star.py --config object_sorting_shape_chelm --encoder-states 500
+
+``--encoder-states N`` fits the encoder (H-ELM's autoencoders, the pixel statistics) on only the
+first N training states, as a run fits it on its ``encoder_fit_frames`` warm-up frames: a fit that
+is good with all states and poor with N says the warm-up, not the features, is short.
 
 Prints one line per training-set size and writes ``results/probes/<config stem>.json``.
 """
@@ -75,7 +80,9 @@ def rate_by_steps(correct: torch.Tensor, q_star: torch.Tensor, gamma: float) -> 
     return bins
 
 
-def probe(cfg, train_states: int, test_states: int, seed: int) -> dict:
+def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: int | None = None) -> dict:
+    """The fit of ``Q*`` on ``train_states`` and its held-out scores; the encoder is fitted on the
+    first ``encoder_states`` of them (all if None), as training fits it on its warm-up frames."""
     env = gymnasium.make(cfg.env, **cfg.env_kwargs_for(evaluation=True)).unwrapped  # the scored task
     train = env.sample_eval_set(train_states, seed=seed, gamma=cfg.gamma)
     test = env.sample_eval_set(test_states, seed=seed + 1, gamma=cfg.gamma)
@@ -84,7 +91,7 @@ def probe(cfg, train_states: int, test_states: int, seed: int) -> dict:
     action = torch.randint(q_star.shape[1], (train_states,), generator=torch.Generator().manual_seed(seed))
 
     tic = time.perf_counter()
-    encoder = make_encoder(cfg, tuple(x_train.shape[1:]), "pixels").fit_(x_train)
+    encoder = make_encoder(cfg, tuple(x_train.shape[1:]), "pixels").fit_(x_train[:encoder_states])
     features = encoder.encode(x_train)
     head = LstsqHead(in_features=features.shape[-1], out_features=q_star.shape[1], per_output=True, ridge=cfg.ridge)
     head.accumulate(features, q_star[torch.arange(train_states), action], action=action).solve_()
@@ -98,6 +105,7 @@ def probe(cfg, train_states: int, test_states: int, seed: int) -> dict:
     return {
         "train_states": train_states,
         "test_states": test_states,
+        "encoder_fit_states": len(x_train[:encoder_states]),
         "features": features.shape[-1],
         "train_q_rmse": rmse,
         "train_optimal_action_rate": float(optimal_actions_taken(encoder, head, x_train,
@@ -114,6 +122,9 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config field")
     parser.add_argument("--states", type=int, nargs="+", default=[5000, 20000], help="training-set sizes")
     parser.add_argument("--test-states", type=int, default=2000)
+    parser.add_argument("--encoder-states", type=int, default=None,
+                        help="fit the encoder on only the first N training states (training fits it on "
+                             "encoder_fit_frames); default: all of them")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="results/probes")
     args = parser.parse_args()
@@ -123,11 +134,12 @@ def main() -> None:
     torch.manual_seed(args.seed)
     rows = []
     for n in args.states:
-        row = probe(cfg, n, args.test_states, args.seed)
+        row = probe(cfg, n, args.test_states, args.seed, args.encoder_states)
         rows.append(row)
         print(f"{Path(args.config).stem} {args.set or ''} states={n}: Q* RMSE {row['train_q_rmse']:.3f}, "
               f"optimal action {row['train_optimal_action_rate']:.3f} (train) "
-              f"{row['test_optimal_action_rate']:.3f} (held out), {row['features']} features, "
+              f"{row['test_optimal_action_rate']:.3f} (held out), {row['features']} features "
+              f"(encoder fitted on {row['encoder_fit_states']} states), "
               f"fit {row['fit_seconds']:.1f} s", flush=True)
         if "test_optimal_action_rate_by_steps_to_goal" in row:
             print("  held out by steps to the goal: " + ", ".join(
@@ -135,7 +147,8 @@ def main() -> None:
                 for name, b in row["test_optimal_action_rate_by_steps_to_goal"].items()), flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    file_name = f"{Path(args.config).stem}{'_' + '_'.join(args.set) if args.set else ''}.json"
+    extras = [*args.set, *([f"encoder_states={args.encoder_states}"] if args.encoder_states else [])]
+    file_name = f"{Path(args.config).stem}{'_' + '_'.join(extras) if extras else ''}.json"
     path = out / file_name.replace("=", "-").replace("/", "-")  # a --set value may hold a path
     path.write_text(json.dumps({"config": cfg.to_dict(), "overrides": args.set, "machine": machine_info(),
                                 "rows": rows}, indent=2))

@@ -35,3 +35,23 @@ def test_rate_by_steps_bins_states_by_their_distance_to_the_goal():
     correct = torch.tensor([1.0, 0.0, 1.0, 0.0, 1.0])
     assert rate_by_steps(correct, q_star, gamma) == {"1": {"rate": 1.0, "states": 1}, "2": {"rate": 0.5, "states": 2},
                                                      "3-4": {"rate": 0.0, "states": 1}, "9+": {"rate": 1.0, "states": 1}}
+
+
+def test_probe_fits_the_encoder_on_its_first_encoder_states_as_training_fits_it_on_its_warm_up(monkeypatch):
+    module = load_recipe_script("probe_q_star")
+    fitted_on = []
+    make_encoder = module.make_encoder
+
+    def recording_make_encoder(*args, **kwargs):
+        encoder = make_encoder(*args, **kwargs)
+        fit = encoder.fit_
+        encoder.fit_ = lambda x: (fitted_on.append(len(x)), fit(x))[1]
+        return encoder
+
+    monkeypatch.setattr(module, "make_encoder", recording_make_encoder)
+    maze = load_config(ROOT / "torchrl_elm" / "recipes" / "maze_helm.yaml",
+                       overrides=["model_kwargs.hidden_sizes=[32]", "model_kwargs.num_features=128"])
+    row = module.probe(maze, train_states=300, test_states=100, seed=0, encoder_states=120)
+    assert fitted_on == [120] and row["encoder_fit_states"] == 120 and row["train_states"] == 300
+    module.probe(maze, train_states=300, test_states=100, seed=0)
+    assert fitted_on == [120, 300]
