@@ -1,13 +1,15 @@
 """Pre-trains the CH-ELM conv trunk on sklearn's handwritten digits (no download, no RL labels).
 
     python recipes/pretrain_trunk.py                      # -> results/trunks/digits_c16-32_32px.pt
+    python recipes/pretrain_trunk.py --channels 1 --out torchrl_elm/recipes/trunks/digits_c16-32_32px_gray.pt
 
 The thesis's CH-ELM puts a *pre-trained* CNN in front of H-ELM. With no network here, the trunk
 is trained on a labelled image set that is unrelated to the RL tasks' optimal actions (so the
 solution does not leak): sklearn's 8×8 digits (1,797 images, 10 classes), upscaled bilinearly to
 the recipes' ``image_size`` (32), replicated to 3 channels (RGB observations) and given random
 colour tints, inverted polarity and ±3 pixel shifts so that the filters see colour edges and
-translations. The architecture is the pipeline's CH-ELM default (``torchrl_elm.models.
+translations; ``--channels 1`` trains a trunk for grayscale observations (random grey levels for
+the digit and its background instead of colours). The architecture is the pipeline's CH-ELM default (``torchrl_elm.models.
 CHELM_TRUNK_DEFAULTS``: conv 16@5×5/2, ReLU, conv 32@3×3/2, ReLU). Writes the trunk with
 ``ConvTrunk.save`` and ``<file>.json`` with the wall time, which ``run_recipes.py`` adds to every
 CH-ELM run's time to threshold (BENCHMARKS.md: pre-training counts).
@@ -26,8 +28,10 @@ import torch.nn.functional as F
 DEFAULT_OUT = "results/trunks/digits_c16-32_32px.pt"
 
 
-def digits_images(image_size: int = 32, copies: int = 3, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Augmented RGB digits: (train_x, train_y, test_x, test_y), images float in [0, 1]."""
+def digits_images(image_size: int = 32, copies: int = 3, seed: int = 0,
+                  channels: int = 3) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Augmented digits with ``channels`` channels (3: random colours, 1: random grey levels):
+    (train_x, train_y, test_x, test_y), images float in [0, 1]."""
     from sklearn.datasets import load_digits
 
     data = load_digits()
@@ -48,8 +52,8 @@ def digits_images(image_size: int = 32, copies: int = 3, seed: int = 0) -> tuple
             dy = torch.randint(0, 9, (n,), generator=gen)
             for i in range(n):
                 canvas[i, :, dy[i]:dy[i] + image_size - 8, dx[i]:dx[i] + image_size - 8] = xs[i]
-            fg = torch.rand(n, 3, 1, 1, generator=gen)
-            bg = torch.rand(n, 3, 1, 1, generator=gen)
+            fg = torch.rand(n, channels, 1, 1, generator=gen)
+            bg = torch.rand(n, channels, 1, 1, generator=gen)
             out.append(bg + (fg - bg) * canvas)
         return torch.cat(out).clamp(0, 1)
 
@@ -65,13 +69,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--image-size", type=int, default=32)
     parser.add_argument("--epochs", type=int, default=8)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--channels", type=int, choices=(1, 3), default=3,
+                        help="image channels of the observations the trunk will see (3: RGB, 1: grayscale)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     from torchrl_elm.models import CHELM_TRUNK_DEFAULTS
     from torchrl_elm.modules.conv_trunk import pretrain_conv_trunk
 
     tic = time.perf_counter()
-    xtr, ytr, xte, yte = digits_images(args.image_size, seed=args.seed)
+    xtr, ytr, xte, yte = digits_images(args.image_size, seed=args.seed, channels=args.channels)
     trunk_kwargs = dict(CHELM_TRUNK_DEFAULTS)
     trunk = pretrain_conv_trunk(xtr, ytr, trunk_kwargs=trunk_kwargs, epochs=args.epochs, seed=args.seed)
     seconds = time.perf_counter() - tic
@@ -90,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     trunk.save(out)
     meta = {"seconds": seconds, "dataset": "sklearn digits, augmented", "train_images": len(ytr),
             "test_accuracy_ridge_readout": acc, "trunk_kwargs": trunk_kwargs, "epochs": args.epochs,
-            "image_size": args.image_size, "seed": args.seed}
+            "image_size": args.image_size, "seed": args.seed, "channels": args.channels}
     out.with_suffix(out.suffix + ".json").write_text(json.dumps(meta, indent=2))
     print(f"pretrained trunk -> {out} in {seconds:.1f} s; held-out digits accuracy (ridge read-out) {acc:.3f}")
     return 0
