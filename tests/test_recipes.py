@@ -40,11 +40,12 @@ def _tasks() -> list[str]:
 def test_every_model_of_a_task_meets_one_protocol(task):
     """Same env settings, images, threshold and evaluation schedule for the ELM models and DQN (BENCHMARKS.md).
 
-    ``standardize`` and ``blur_sigma`` are left out: they shape what a model's features see, as a
-    CNN's learnt filters do for DQN (recipes/README.md, *Blurred frames*).
+    ``standardize``, ``blur_sigma`` and ``grayscale`` are left out: they shape what a model's
+    features see of the same rendered frames, as a CNN's learnt filters do for DQN, and each side
+    takes the one it learns best from (recipes/README.md, *Blurred frames* and *Full difficulty*).
     """
     def protocol(cfg):
-        return (cfg.env, cfg.env_kwargs, cfg.from_pixels, cfg.image_size, cfg.grayscale, cfg.frame_stack,
+        return (cfg.env, cfg.env_kwargs, cfg.from_pixels, cfg.image_size, cfg.frame_stack,
                 cfg.threshold, cfg.eval_first, cfg.eval_interval, cfg.eval_episodes, cfg.eval_fresh_seeds, cfg.stop_on_solve,
                 cfg.stop_streak)
 
