@@ -124,7 +124,7 @@ def test_a_dqn_trunk_of_another_image_size_or_model_is_refused(tmp_path):
     with pytest.raises(ValueError, match=r"observed images of shape \(3, 16, 16\), this run \(3, 24, 24\)"):
         train(_tiny_maze("chelm", tmp_path / "a", trunk, "standardize=false", "image_size=24"))
     with pytest.raises(ConfigError, match="set standardize: false"):
-        train(_tiny_maze("chelm", tmp_path / "b", trunk))
+        train(_tiny_maze("chelm", tmp_path / "b", trunk, "standardize=true"))
     train(_tiny_maze("elm", tmp_path / "elm", "model_kwargs.num_features=8"))
     with pytest.raises(ValueError, match="is a 'elm' run; a trunk comes from a 'dqn' run"):
         train(_tiny_maze("chelm", tmp_path / "c", f"model_kwargs.trunk={tmp_path / 'elm'}", "standardize=false"))

@@ -8,6 +8,7 @@ from torchrl_elm import models
 from torchrl_elm.cli import _parser
 from torchrl_elm.config import ConfigError, load_config
 from torchrl_elm.modules import RandomFeatures, Standardized
+from torchrl_elm.modules.conv_trunk import ConvTrunk
 from torchrl_elm.pipeline import make_agent, make_encoder, make_env
 
 
@@ -40,6 +41,18 @@ def test_image_only_models_reject_vector_observations():
     cfg = load_config(env="CartPole-v1", model="lrf")
     with pytest.raises(ConfigError, match="needs image observations"):
         make_agent(cfg, make_env(cfg, seed=0))
+
+
+def test_a_pre_trained_chelm_trunk_reads_raw_pixels_unless_the_config_says(tmp_path):
+    trunk = tmp_path / "trunk.pt"
+    ConvTrunk(in_channels=3, channels=(4,), kernel_sizes=(3,), strides=(2,)).save(trunk)
+    helm = {"hidden_sizes": [8], "num_features": 16}
+    for standardize, wrapped in ((None, False), (True, True)):
+        cfg = load_config(env="torchrl_elm/Maze-v0", model="chelm", standardize=standardize,
+                          model_kwargs={"trunk": str(trunk), "helm": helm})
+        assert isinstance(make_encoder(cfg, (3, 32, 32), "pixels"), Standardized) is wrapped
+    random_trunk = load_config(env="torchrl_elm/Maze-v0", model="chelm", model_kwargs={"helm": helm})
+    assert isinstance(make_encoder(random_trunk, (3, 32, 32), "pixels"), Standardized)
 
 
 @pytest.mark.parametrize("model,standardize,wrapped", [

@@ -234,7 +234,10 @@ def make_eval_env(cfg: TrainConfig, seeds: list[int]) -> TransformedEnv:
 
 
 def standardizes(cfg: TrainConfig) -> bool:
-    """Whether the encoder's input is standardised: ``cfg.standardize``, or when unset the model's default.
+    """Whether the encoder's input is standardised: ``cfg.standardize``, or when unset the model's
+    default — but not for CH-ELM with a pre-trained ``model_kwargs.trunk`` (a weights file or a DQN
+    run), whose convs read pixels as they were trained on them: standardised, the digits trunk's
+    sorting-by-shape run held out 7.2 where raw pixels gave 8.4 (recipes/README.md).
 
     Examples:
         >>> from torchrl_elm.config import load_config
@@ -242,8 +245,14 @@ def standardizes(cfg: TrainConfig) -> bool:
         (True, False)
         >>> standardizes(load_config(model="kpelm", standardize=True))
         True
+        >>> standardizes(load_config(model="chelm")), standardizes(load_config(model="chelm", model_kwargs={"trunk": "t.pt"}))
+        (True, False)
     """
-    return MODELS[cfg.model].standardize if cfg.standardize is None else cfg.standardize
+    if cfg.standardize is not None:
+        return cfg.standardize
+    if cfg.model == "chelm" and cfg.model_kwargs.get("trunk") is not None:
+        return False
+    return MODELS[cfg.model].standardize
 
 
 def make_encoder(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> FeatureModule:
@@ -251,7 +260,7 @@ def make_encoder(cfg: TrainConfig, in_shape: tuple[int, ...], key: str) -> Featu
     trunk, standardize = cfg.model_kwargs.get("trunk"), standardizes(cfg)
     if standardize and cfg.model == "chelm" and isinstance(trunk, str) and Path(trunk).is_dir():
         raise ConfigError(f"model_kwargs.trunk={trunk!r} is a DQN run, whose convs read raw [0, 1] pixels: "
-                          "set standardize: false")
+                          "set standardize: false (or leave it unset)")
     encoder = _make_model(cfg, in_shape, key)
     return Standardized(encoder) if standardize else encoder
 
