@@ -1,7 +1,7 @@
 """Pre-trains the CH-ELM conv trunk on sklearn's handwritten digits (no download, no RL labels).
 
     python recipes/pretrain_trunk.py                      # -> results/trunks/digits_c16-32_32px.pt
-    python recipes/pretrain_trunk.py --channels 1 --out torchrl_elm/recipes/trunks/digits_c16-32_32px_gray.pt
+    python recipes/pretrain_trunk.py --channels 1 --out results/trunks/digits_c16-32_32px_gray.pt
 
 The thesis's CH-ELM puts a *pre-trained* CNN in front of H-ELM. With no network here, the trunk
 is trained on a labelled image set that is unrelated to the RL tasks' optimal actions (so the
@@ -9,8 +9,8 @@ solution does not leak): sklearn's 8×8 digits (1,797 images, 10 classes), upsca
 the recipes' ``image_size`` (32), replicated to 3 channels (RGB observations) and given random
 colour tints, inverted polarity and ±3 pixel shifts so that the filters see colour edges and
 translations; ``--channels 1`` trains a trunk for grayscale observations (random grey levels for
-the digit and its background instead of colours). The architecture is the pipeline's CH-ELM default (``torchrl_elm.models.
-CHELM_TRUNK_DEFAULTS``: conv 16@5×5/2, ReLU, conv 32@3×3/2, ReLU). Writes the trunk with
+the digit and its background instead of colours). The architecture is the pipeline's CH-ELM
+default (``torchrl_elm.models.CHELM_TRUNK_DEFAULTS``: conv 16@5×5/2, ReLU, conv 32@3×3/2, ReLU). Writes the trunk with
 ``ConvTrunk.save`` and ``<file>.json`` with the wall time, which ``run_recipes.py`` adds to every
 CH-ELM run's time to threshold (BENCHMARKS.md: pre-training counts).
 """
