@@ -3,6 +3,7 @@
     python recipes/check_defaults.py --seeds 0-4            # every thesis env with every ELM model
     python recipes/check_defaults.py --pairs torchrl_elm/Maze-v0:helm torchrl_elm/Maze-v0:chelm --seeds 0-4
     python recipes/check_defaults.py --out results/defaults --resume     # keep finished runs
+    python recipes/check_defaults.py --pairs torchrl_elm/SlidePuzzle-v0:helm --rescore-episodes 100
 
 Each run is the line a new user types — ``python -m torchrl_elm train --env E --model M --seed S
 --out DIR`` plus ``--set progress=false --set threads=1`` — so a pair with a shipped recipe trains
@@ -11,6 +12,11 @@ run passes when its held-out final evaluation reaches the env's threshold. ``--j
 once, one core each. Writes ``OUT/results.json`` (every run) and ``OUT/results.md`` (a Markdown
 table: seeds passed, held-out return, frames and seconds to threshold, what was trained), and
 prints the table.
+
+A run's final evaluation has the run's ``eval_episodes`` (20): near the threshold that decides a
+pass by chance. ``--rescore-episodes N`` scores each finished run again on N held-out episodes
+(``torchrl-elm eval --checkpoint RUN --episodes N``, saved as ``PAIR/held_out_N/sS.json``) and adds
+their mean to the table; the pass still counts the run's own final evaluation.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -38,11 +45,14 @@ DEFAULT_PAIRS = [f"torchrl_elm/{env}:{model}" for env in THESIS_ENVS for model i
 """Every thesis env with every ELM model: the pairs the README's ``train --env E --model M`` line promises."""
 
 
-def run_pair(env: str, model: str, seed: int, out: Path, resume: bool) -> dict[str, Any]:
-    """One ``train --env --model`` run (or its finished folder with ``resume``); its summary's figures."""
+def run_pair(env: str, model: str, seed: int, out: Path, resume: bool,
+             rescore_episodes: int | None = None) -> dict[str, Any]:
+    """One ``train --env --model`` run (or its finished folder with ``resume``); its summary's figures,
+    and with ``rescore_episodes`` its held-out return on that many episodes (:func:`rescore`)."""
     run_dir = out / f"{env.replace('/', '_')}_{model}" / f"s{seed}"
     summary_file = run_dir / "summary.json"
-    if not (resume and summary_file.is_file()):
+    resumed = resume and summary_file.is_file()
+    if not resumed:
         cmd = [sys.executable, "-m", "torchrl_elm", "train", "--env", env, "--model", model, "--seed", str(seed),
                "--out", str(run_dir), "--set", "progress=false", "--set", "threads=1"]
         measured = run_measured(cmd, cwd=ROOT, log_path=run_dir.parent / f"s{seed}.log")
@@ -50,15 +60,35 @@ def run_pair(env: str, model: str, seed: int, out: Path, resume: bool) -> dict[s
             return {"env": env, "model": model, "seed": seed, "error": f"exit code {measured.exit_code}"}
     s = json.loads(summary_file.read_text())
     passed = s["threshold"] is not None and s["eval_return_mean"] >= s["threshold"]
-    return {"env": env, "model": model, "seed": seed, "recipe": default_recipe(env, model), "passed": passed,
-            **{k: s[k] for k in ("eval_return_mean", "eval_success_rate", "threshold", "solve_frames",
-                                 "solve_seconds", "frames", "train_seconds")}}
+    row = {"env": env, "model": model, "seed": seed, "recipe": default_recipe(env, model), "passed": passed,
+           **{k: s[k] for k in ("eval_return_mean", "eval_success_rate", "threshold", "solve_frames",
+                                "solve_seconds", "frames", "train_seconds")}}
+    if rescore_episodes:
+        scored = rescore(run_dir, rescore_episodes, reuse=resumed)
+        row.update(rescore_episodes=rescore_episodes, rescore_return_mean=scored["return_mean"],
+                   rescore_success_rate=scored.get("success_rate"))
+    return row
+
+
+def rescore(run_dir: Path, episodes: int, *, reuse: bool) -> dict[str, Any]:
+    """``torchrl-elm eval --checkpoint RUN --episodes N``'s result, saved as ``held_out_N/sS.json``
+    beside the run (read back when ``reuse`` and it exists: the run was not trained again)."""
+    saved = run_dir.parent / f"held_out_{episodes}" / f"{run_dir.name}.json"
+    if not (reuse and saved.is_file()):
+        cmd = [sys.executable, "-m", "torchrl_elm", "eval", "--checkpoint", str(run_dir), "--episodes", str(episodes)]
+        stdout = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
+        saved.parent.mkdir(parents=True, exist_ok=True)
+        json.loads(stdout)  # eval prints one JSON object on stdout (its logs go to stderr)
+        write_text_atomic(saved, stdout)
+    return json.loads(saved.read_text())
 
 
 def table(runs: list[dict[str, Any]]) -> str:
-    """One Markdown row per (env, model)."""
-    lines = ["| env | model | trained | seeds passed | held-out return (mean) | median frames / s to threshold |",
-             "| --- | --- | --- | ---: | ---: | ---: |"]
+    """One Markdown row per (env, model); a column for the re-scores when the runs have them."""
+    episodes = next((r["rescore_episodes"] for r in runs if "rescore_episodes" in r), None)
+    extra = (f" on {episodes} episodes (mean) |", " ---: |") if episodes else ("", "")
+    lines = ["| env | model | trained | seeds passed | held-out return (mean) | median frames / s to threshold |"
+             + extra[0], "| --- | --- | --- | ---: | ---: | ---: |" + extra[1]]
     pairs = dict.fromkeys((r["env"], r["model"]) for r in runs)
     for env, model in pairs:
         rs = [r for r in runs if (r["env"], r["model"]) == (env, model)]
@@ -70,7 +100,9 @@ def table(runs: list[dict[str, Any]]) -> str:
         trained = f"recipe `{ok[0]['recipe']}`" if ok and ok[0]["recipe"] else "bare defaults"
         errors = len(rs) - len(ok)
         passed = f"{sum(r['passed'] for r in ok)}/{len(rs)}" + (f" ({errors} failed)" if errors else "")
-        lines.append(f"| {env} | {model} | {trained} | {passed} | {ret} | {med} |")
+        rescored = f" {statistics.mean(r['rescore_return_mean'] for r in ok):.2f} |" if episodes and ok else (
+            " – |" if episodes else "")
+        lines.append(f"| {env} | {model} | {trained} | {passed} | {ret} | {med} |{rescored}")
     return "\n".join(lines)
 
 
@@ -81,11 +113,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "defaults")
     parser.add_argument("--resume", action="store_true", help="keep runs that already have a summary.json")
+    parser.add_argument("--rescore-episodes", type=int, default=None, metavar="N",
+                        help="score every run again on N held-out episodes (torchrl-elm eval)")
     args = parser.parse_args(argv)
+    if args.rescore_episodes is not None and args.rescore_episodes < 1:
+        parser.error(f"--rescore-episodes must be >= 1, got {args.rescore_episodes}")
     pairs = [p.rsplit(":", 1) for p in args.pairs]
     work = [(env, model, seed) for seed in parse_seeds(args.seeds) for env, model in pairs]  # seed-major
     with ThreadPoolExecutor(args.jobs) as pool:
-        runs = list(pool.map(lambda w: run_pair(*w, args.out, args.resume), work))
+        runs = list(pool.map(lambda w: run_pair(*w, args.out, args.resume, args.rescore_episodes), work))
     write_results(args.out, runs, command=sys.argv)
     print(table(runs))
     return 0

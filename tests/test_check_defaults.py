@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import subprocess
 
 from tests.scripts import load_recipe_script
 
@@ -40,3 +41,24 @@ def test_the_table_counts_passes_errors_and_the_recipe_and_both_files_are_writte
     saved = json.loads((tmp_path / "out" / "results.json").read_text())
     assert saved["runs"] == runs and saved["command"] == ["check_defaults.py"] and "cpu" in saved["machine"]
     assert (tmp_path / "out" / "results.md").read_text() == script.table(runs) + "\n"
+
+
+def test_rescore_evaluates_a_run_on_more_episodes_once_and_the_table_shows_their_mean(tmp_path, monkeypatch):
+    run_dir = tmp_path / "torchrl_elm_SlidePuzzle-v0_helm" / "s0"
+    run_dir.mkdir(parents=True)
+    (run_dir / "summary.json").write_text(json.dumps(summary(0.95, 16000)))
+    calls = []
+
+    def fake_eval(cmd, **kwargs):
+        calls.append(cmd)
+        return subprocess.CompletedProcess(cmd, 0, stdout=json.dumps({"return_mean": 0.87, "success_rate": 0.87}))
+
+    monkeypatch.setattr(script.subprocess, "run", fake_eval)
+    row = script.run_pair("torchrl_elm/SlidePuzzle-v0", "helm", 0, tmp_path, resume=True, rescore_episodes=100)
+    assert calls[0][-4:] == ["--checkpoint", str(run_dir), "--episodes", "100"]
+    assert row["passed"] and row["rescore_return_mean"] == 0.87 and row["rescore_episodes"] == 100
+    assert json.loads((run_dir.parent / "held_out_100" / "s0.json").read_text())["return_mean"] == 0.87
+    script.run_pair("torchrl_elm/SlidePuzzle-v0", "helm", 0, tmp_path, resume=True, rescore_episodes=100)
+    assert len(calls) == 1  # a resumed run keeps its re-score
+    header, _, line = script.table([row]).splitlines()
+    assert header.endswith("| on 100 episodes (mean) |") and line.endswith("| 0.95 | 16,000 / 160.0 | 0.87 |")
