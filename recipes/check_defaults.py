@@ -74,13 +74,14 @@ def rescore(run_dir: Path, episodes: int, *, reuse: bool) -> dict[str, Any]:
     """``torchrl-elm eval --checkpoint RUN --episodes N``'s result, saved as ``held_out_N/sS.json``
     beside the run (read back when ``reuse`` and it exists: the run was not trained again)."""
     saved = run_dir.parent / f"held_out_{episodes}" / f"{run_dir.name}.json"
-    if not (reuse and saved.is_file()):
-        cmd = [sys.executable, "-m", "torchrl_elm", "eval", "--checkpoint", str(run_dir), "--episodes", str(episodes)]
-        stdout = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
-        saved.parent.mkdir(parents=True, exist_ok=True)
-        json.loads(stdout)  # eval prints one JSON object on stdout (its logs go to stderr)
-        write_text_atomic(saved, stdout)
-    return json.loads(saved.read_text())
+    if reuse and saved.is_file():
+        return json.loads(saved.read_text())
+    cmd = [sys.executable, "-m", "torchrl_elm", "eval", "--checkpoint", str(run_dir), "--episodes", str(episodes)]
+    stdout = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    result = json.loads(stdout)  # eval prints one JSON object on stdout (its logs go to stderr)
+    saved.parent.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(saved, stdout)
+    return result
 
 
 def table(runs: list[dict[str, Any]]) -> str:
@@ -100,8 +101,9 @@ def table(runs: list[dict[str, Any]]) -> str:
         trained = f"recipe `{ok[0]['recipe']}`" if ok and ok[0]["recipe"] else "bare defaults"
         errors = len(rs) - len(ok)
         passed = f"{sum(r['passed'] for r in ok)}/{len(rs)}" + (f" ({errors} failed)" if errors else "")
-        rescored = f" {statistics.mean(r['rescore_return_mean'] for r in ok):.2f} |" if episodes and ok else (
-            " – |" if episodes else "")
+        rescored = ""
+        if episodes:
+            rescored = f" {statistics.mean(r['rescore_return_mean'] for r in ok):.2f} |" if ok else " – |"
         lines.append(f"| {env} | {model} | {trained} | {passed} | {ret} | {med} |{rescored}")
     return "\n".join(lines)
 

@@ -91,7 +91,8 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
     action = torch.randint(q_star.shape[1], (train_states,), generator=torch.Generator().manual_seed(seed))
 
     tic = time.perf_counter()
-    encoder = make_encoder(cfg, tuple(x_train.shape[1:]), "pixels").fit_(x_train[:encoder_states])
+    x_fit = x_train[:encoder_states]
+    encoder = make_encoder(cfg, tuple(x_train.shape[1:]), "pixels").fit_(x_fit)
     features = encoder.encode(x_train)
     head = LstsqHead(in_features=features.shape[-1], out_features=q_star.shape[1], per_output=True, ridge=cfg.ridge)
     head.accumulate(features, q_star[torch.arange(train_states), action], action=action).solve_()
@@ -105,7 +106,7 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
     return {
         "train_states": train_states,
         "test_states": test_states,
-        "encoder_fit_states": len(x_train[:encoder_states]),
+        "encoder_fit_states": len(x_fit),
         "features": features.shape[-1],
         "train_q_rmse": rmse,
         "train_optimal_action_rate": float(optimal_actions_taken(encoder, head, x_train,
