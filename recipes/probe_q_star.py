@@ -83,6 +83,8 @@ def rate_by_steps(correct: torch.Tensor, q_star: torch.Tensor, gamma: float) -> 
 def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: int | None = None) -> dict:
     """The fit of ``Q*`` on ``train_states`` and its held-out scores; the encoder is fitted on the
     first ``encoder_states`` of them (all if None), as training fits it on its warm-up frames."""
+    if encoder_states is not None and not 1 <= encoder_states <= train_states:
+        raise ValueError(f"encoder_states must be between 1 and train_states ({train_states}), got {encoder_states}")
     env = gymnasium.make(cfg.env, **cfg.env_kwargs_for(evaluation=True)).unwrapped  # the scored task
     train = env.sample_eval_set(train_states, seed=seed, gamma=cfg.gamma)
     test = env.sample_eval_set(test_states, seed=seed + 1, gamma=cfg.gamma)

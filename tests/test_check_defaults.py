@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import subprocess
 
+import pytest
+
 from tests.scripts import load_recipe_script
 
 script = load_recipe_script("check_defaults")
@@ -62,3 +64,9 @@ def test_rescore_evaluates_a_run_on_more_episodes_once_and_the_table_shows_their
     assert len(calls) == 1  # a resumed run keeps its re-score
     header, _, line = script.table([row]).splitlines()
     assert header.endswith("| on 100 episodes (mean) |") and line.endswith("| 0.95 | 16,000 / 160.0 | 0.87 |")
+
+
+def test_a_rescore_of_fewer_than_one_episode_is_refused_naming_the_value(capsys):
+    with pytest.raises(SystemExit):
+        script.main(["--pairs", "torchrl_elm/Maze-v0:helm", "--rescore-episodes", "0"])
+    assert "--rescore-episodes must be >= 1, got 0" in capsys.readouterr().err

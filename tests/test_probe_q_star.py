@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 import torch
 
 from tests.scripts import load_recipe_script
@@ -55,3 +56,6 @@ def test_probe_fits_the_encoder_on_its_first_encoder_states_as_training_fits_it_
     assert fitted_on == [120] and row["encoder_fit_states"] == 120 and row["train_states"] == 300
     module.probe(maze, train_states=300, test_states=100, seed=0)
     assert fitted_on == [120, 300]
+    for bad in (0, 301):
+        with pytest.raises(ValueError, match=rf"encoder_states must be between 1 and train_states \(300\), got {bad}"):
+            module.probe(maze, train_states=300, test_states=100, seed=0, encoder_states=bad)
