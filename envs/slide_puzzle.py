@@ -11,7 +11,7 @@ import numpy as np
 
 from envs.base import PixelEnv
 from envs.oracle import ShortestPathOracle
-from envs.validation import check_int
+from envs.validation import check_float, check_int
 
 MOVES = ((-1, 0), (1, 0), (0, -1), (0, 1))
 """Row/column deltas of the blank for actions 0 up, 1 down, 2 left, 3 right."""
@@ -169,6 +169,9 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
     the walk's length a uniform draw from ``[min_scramble_depth, scramble_depth]`` each episode:
     a start distribution to train on that also holds the near-solved boards the deep ones pass
     through (evaluate without it: ``eval_env_kwargs`` in a run's config).
+    ``full_depth_probability`` makes that many of the curriculum's walks exactly
+    ``scramble_depth`` long (the rest stay uniform on the range): the boards the env is scored on
+    come up that much more often in training, while the short walks still find the goal early.
 
     Args:
         rows: board rows, in ``[2, 4]``.
@@ -176,6 +179,9 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
         scramble_depth: length of the scrambling random walk (its longest, with ``min_scramble_depth``).
         min_scramble_depth: shortest walk, in ``[1, scramble_depth]``; ``None``: every walk is
             ``scramble_depth`` long.
+        full_depth_probability: with a range of walk lengths, the probability in ``[0, 1]`` that
+            an episode's walk is ``scramble_depth`` long; otherwise its length is uniform on the
+            range. 0: uniform. Without a range every walk is full length anyway.
         image_size: observation side in pixels.
         render_mode: ``None`` or ``"rgb_array"``.
         render_size: side of rendered frames (defaults to ``image_size``).
@@ -186,6 +192,7 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
         >>> obs, info = env.reset(seed=0)
         >>> env.unwrapped.goal_distance() <= 4
         True
+        >>> curriculum = gymnasium.make("torchrl_elm/SlidePuzzle-v0", min_scramble_depth=1, full_depth_probability=0.5)
     """
 
     state_type = PuzzleState
@@ -197,6 +204,7 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
         cols: int = 3,
         scramble_depth: int = 10,
         min_scramble_depth: int | None = None,
+        full_depth_probability: float = 0.0,
         image_size: int = 64,
         render_mode: str | None = None,
         render_size: int | None = None,
@@ -211,6 +219,7 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
         self.scramble_depth = check_int("scramble_depth", scramble_depth, 1, max_depth)
         self.min_scramble_depth = (self.scramble_depth if min_scramble_depth is None else
                                    check_int("min_scramble_depth", min_scramble_depth, 1, self.scramble_depth))
+        self.full_depth_probability = check_float("full_depth_probability", full_depth_probability, 0.0, 1.0)
         self._sprites = tile_sprites(self.rows, self.cols, self.image_size)
         th, tw = self._sprites.shape[1:3]
         self._top = (self.image_size - th * self.rows) // 2
@@ -233,8 +242,12 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
     def _draw_state(self, rng: np.random.Generator) -> PuzzleState:
         tiles, last = self._goal, None
         steps = 0
-        depth = (self.scramble_depth if self.min_scramble_depth == self.scramble_depth
-                 else int(rng.integers(self.min_scramble_depth, self.scramble_depth + 1)))
+        if self.min_scramble_depth == self.scramble_depth:
+            depth = self.scramble_depth
+        elif self.full_depth_probability and rng.random() < self.full_depth_probability:
+            depth = self.scramble_depth
+        else:
+            depth = int(rng.integers(self.min_scramble_depth, self.scramble_depth + 1))
         while steps < depth or tiles == self._goal:
             blank = tiles.index(0)
             options = [

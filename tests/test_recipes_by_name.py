@@ -135,7 +135,7 @@ def test_each_hard_task_pairs_an_elm_recipe_with_a_dqn_one_on_the_same_protocol(
 
 def test_a_recipe_scored_at_the_env_defaults_is_tier_default_whatever_it_trains_on(capsys):
     helm, dqn = (next(r for r in recipes() if r.name == f"slide_puzzle_depth10_{m}") for m in ("helm", "dqn"))
-    assert helm.env_kwargs == {"min_scramble_depth": 1} and helm.tier == dqn.tier == "default"
+    assert helm.env_kwargs == {"min_scramble_depth": 1, "full_depth_probability": 0.5} and helm.tier == dqn.tier == "default"
     assert default_recipe("torchrl_elm/SlidePuzzle-v0", "helm") == "slide_puzzle_depth10_helm"
     assert default_recipe("torchrl_elm/SlidePuzzle-v0", "dqn") == "slide_puzzle_depth10_dqn"
     assert default_recipe("torchrl_elm/SlidePuzzle-v0", "elm") == "slide_puzzle_depth10_elm"  # helm's, one layer
@@ -144,4 +144,4 @@ def test_a_recipe_scored_at_the_env_defaults_is_tier_default_whatever_it_trains_
     assert not next(r for r in recipes() if r.name == "slide_puzzle_helm").is_default  # depth 6, scored so
     assert main(["recipes", "--env", "torchrl_elm/SlidePuzzle-v0", "--tier", "default"]) == 0
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("slide_puzzle_depth10_helm "))
-    assert "scored at env defaults" in line and "trains on min_scramble_depth=1" in line
+    assert "scored at env defaults" in line and "trains on min_scramble_depth=1, full_depth_probability=0.5" in line

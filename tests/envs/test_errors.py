@@ -27,6 +27,8 @@ BAD_KWARGS = [
     ("torchrl_elm/SlidePuzzle-v0", {"min_scramble_depth": 0}, ValueError, "min_scramble_depth"),
     ("torchrl_elm/SlidePuzzle-v0", {"scramble_depth": 6, "min_scramble_depth": 7}, ValueError,
      "min_scramble_depth must be in \\[1, 6\\]"),
+    ("torchrl_elm/SlidePuzzle-v0", {"full_depth_probability": 1.5}, ValueError,
+     "full_depth_probability must be in \\[0.0, 1.0\\], got 1.5"),
     ("torchrl_elm/TargetReach-v0", {"links": 4}, ValueError, "links must be one of"),
     ("torchrl_elm/TargetReach-v0", {"joint_steps": 4}, ValueError, "joint_steps"),
     ("torchrl_elm/TargetReach-v0", {"success_radius": 0.0}, ValueError, "success_radius"),

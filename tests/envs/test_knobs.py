@@ -138,6 +138,27 @@ def test_puzzle_min_scramble_depth_draws_every_depth_of_its_range():
     assert {1, 2}.issubset(distances) and max(distances) >= 8
 
 
+def test_puzzle_full_depth_probability_draws_that_share_of_full_walks():
+    def share_at_distance_10(probability):
+        env = make("torchrl_elm/SlidePuzzle-v0", scramble_depth=10, min_scramble_depth=1,
+                   full_depth_probability=probability)
+        distances = []
+        for seed in range(400):
+            env.reset(seed=seed)
+            distances.append(env.unwrapped.goal_distance())
+        return np.mean(np.array(distances) == 10)
+
+    # a 10-move walk ends 10 moves out ~89% of the time, a uniform 1..10 walk ~9%
+    assert share_at_distance_10(0.0) < 0.15 and 0.38 < share_at_distance_10(0.5) < 0.6
+    assert share_at_distance_10(1.0) > 0.8
+    plain = make("torchrl_elm/SlidePuzzle-v0", scramble_depth=10, min_scramble_depth=1)
+    zero = make("torchrl_elm/SlidePuzzle-v0", scramble_depth=10, min_scramble_depth=1, full_depth_probability=0.0)
+    for seed in range(20):  # 0 draws nothing more: the curriculum's boards are what they were
+        plain.reset(seed=seed)
+        zero.reset(seed=seed)
+        assert plain.unwrapped.get_state() == zero.unwrapped.get_state()
+
+
 def test_puzzle_tile_numbers_change_the_image():
     env = make("torchrl_elm/SlidePuzzle-v0", scramble_depth=1)
     obs, _ = env.reset(seed=0)
