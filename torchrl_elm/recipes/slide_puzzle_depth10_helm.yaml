@@ -9,11 +9,11 @@
 # Half the training walks are the full 10 moves (full_depth_probability 0.5): with the uniform
 # curriculum only 9% of training starts are 10 moves out where 89% of the scored ones are, a sixth
 # of the scored boards were never visited in training (seed 4), and the greedy policy solved 76%
-# of those against 96% of the boards seen 10 times or more. With half the walks full, the exact
-# expected held-out success (every scored start rolled out) is 0.954-0.957 (seeds 0, 1, 3, 4)
-# against 0.897-0.910 (seeds 0, 3, 4), reached at 18,000-22,000 frames against 24,000-28,000;
-# 0.75 of full walks: 0.929, 0.949 (seeds 3, 4); a curriculum of 5 to 10 moves found no reward
-# at all on seed 4.
+# of those against 96% of the boards seen 10 times or more. With half the walks full, the
+# expected held-out success over every scored start (recipes/start_success.py) is 0.932-0.957
+# (seeds 0-4, mean 0.951) against 0.897-0.910 (seeds 0, 3, 4), at a median 22,000 frames to
+# threshold against 26,000; 0.75 of full walks: 0.929, 0.949 (seeds 3, 4); a curriculum of 5 to
+# 10 moves found no reward at all on seed 4.
 extends: slide_puzzle_helm
 env_kwargs: {min_scramble_depth: 1, full_depth_probability: 0.5}
 eval_env_kwargs: {min_scramble_depth: null, full_depth_probability: 0.0}

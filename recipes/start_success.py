@@ -1,0 +1,99 @@
+"""A run's held-out success over its env's whole start distribution, not over 20 or 100 episodes.
+
+For envs whose episodes start from a small set of states (the puzzle scored at depth 10: 342
+boards), a few held-out episodes decide a pass by chance. This script draws ``--resets`` starts
+of the env the run is scored on (``reset(seed)`` then ``get_state()``), rolls the run's greedy
+policy (``Agent.load``) out once from every distinct start (the envs and the policy are
+deterministic, so once is exact), and weighs each start's outcome by how often it was drawn: the
+expected held-out success, up to the sampling of the weights.
+
+Usage::
+
+    .venv/bin/python recipes/start_success.py runs/puzzle --resets 20000 --out start_success.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import numpy as np
+import torch
+
+import envs  # noqa: F401  (registers the project's env ids)
+from torchrl_elm.agent import Agent
+from torchrl_elm.atomic_files import write_text_atomic
+
+
+def start_distribution(env: gymnasium.Env, resets: int) -> Counter:
+    """How often each start state comes up in ``resets`` resets (seeds ``0..resets-1``)."""
+    starts: Counter = Counter()
+    for seed in range(resets):
+        env.reset(seed=seed)
+        starts[env.unwrapped.get_state()] += 1
+    return starts
+
+
+def greedy_outcomes(agent: Agent, env: gymnasium.Env, starts: list[Any]) -> np.ndarray:
+    """Whether the greedy policy succeeds from each start, all starts stepped together (one batch)."""
+    task = env.unwrapped
+    states, success = list(starts), np.zeros(len(starts), bool)
+    live = np.arange(len(starts))
+    for _ in range(env.spec.max_episode_steps or 10_000):
+        if not len(live):
+            break
+        actions = agent.predict(np.stack([task.set_state(states[i]) for i in live]))[0]
+        ended = []
+        for i, action in zip(live, actions, strict=True):
+            task.set_state(states[i])
+            _, _, terminated, _, info = task.step(int(action))
+            states[i] = task.get_state()
+            success[i] = bool(info["is_success"])
+            ended.append(terminated)
+        live = live[~np.array(ended)]
+    return success
+
+
+def start_success(run: str | Path, resets: int = 20_000) -> dict[str, Any]:
+    """Expected greedy success of ``run`` over its scored env's start distribution.
+
+    Example:
+        >>> start_success("runs/puzzle")["expected_success"]  # doctest: +SKIP
+        0.9557
+    """
+    if resets < 1:
+        raise ValueError(f"resets must be at least 1, got {resets}")
+    agent = Agent.load(run)
+    cfg = agent.config
+    env_kwargs = cfg.env_kwargs_for(evaluation=True)
+    env = gymnasium.make(cfg.env, **env_kwargs)
+    if not hasattr(env.unwrapped, "set_state"):
+        raise ValueError(f"{cfg.env!r} has no get_state()/set_state(): start_success needs one of this project's envs")
+    counts = start_distribution(env, resets)
+    starts = list(counts)
+    weight = np.array([counts[s] for s in starts], float) / resets
+    success = greedy_outcomes(agent, env, starts)
+    return {"run": str(run), "env": cfg.env, "env_kwargs": env_kwargs, "resets": resets,
+            "start_states": len(starts), "expected_success": round(float(weight @ success), 4),
+            "start_states_failed": int((~success).sum())}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", help="a run folder (or its checkpoint.pt)")
+    parser.add_argument("--resets", type=int, default=20_000, help="starts drawn to weigh the distinct ones")
+    parser.add_argument("--out", help="write the report as JSON here")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    report = start_success(args.run, args.resets)
+    print(json.dumps(report, indent=2))
+    if args.out:
+        write_text_atomic(Path(args.out), json.dumps(report, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
