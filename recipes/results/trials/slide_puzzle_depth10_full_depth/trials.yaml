@@ -12,3 +12,5 @@ full_depth0.75: {env_kwargs.full_depth_probability: 0.75}  # run as a patched _d
 # recipes/results/bench/puzzle_depth10/ (start_success/ holds their scores).
 # Coverage (seed 4, uniform 1-10, stop_on_solve false; SlidePuzzleEnv._transition patched to count
 # the training envs' visits): see coverage_s4.json.
+# s0_elm_ridge1e-4.json: slide_puzzle_depth10_elm (half the walks full) with ridge 1e-4: held out
+# 0.95, over every start 0.910 against 0.928 with the recipe's 1e-3 (its check_defaults seed 0).
