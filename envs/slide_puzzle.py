@@ -193,6 +193,8 @@ class SlidePuzzleEnv(ShortestPathOracle, PixelEnv):
         >>> env.unwrapped.goal_distance() <= 4
         True
         >>> curriculum = gymnasium.make("torchrl_elm/SlidePuzzle-v0", min_scramble_depth=1, full_depth_probability=0.5)
+        >>> curriculum.unwrapped.full_depth_probability  # half the walks 10 moves, half 1 to 10
+        0.5
     """
 
     state_type = PuzzleState

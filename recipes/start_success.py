@@ -1,7 +1,8 @@
 """A run's held-out success over its env's whole start distribution, not over 20 or 100 episodes.
 
-For envs whose episodes start from a small set of states (the puzzle scored at depth 10: 342
-boards), a few held-out episodes decide a pass by chance. This script draws ``--resets`` starts
+For the shortest-path tasks (maze, puzzle, reach: deterministic steps, ``get_state`` /
+``set_state``), whose episodes may start from a small set of states (the puzzle scored at depth
+10: 342 boards), a few held-out episodes decide a pass by chance. This script draws ``--resets`` starts
 of the env the run is scored on (``reset(seed)`` then ``get_state()``), rolls the run's greedy
 policy (``Agent.load``) out once from every distinct start (the envs and the policy are
 deterministic, so once is exact), and weighs each start's outcome by how often it was drawn: the
@@ -71,8 +72,9 @@ def start_success(run: str | Path, resets: int = 20_000) -> dict[str, Any]:
     cfg = agent.config
     env_kwargs = cfg.env_kwargs_for(evaluation=True)
     env = gymnasium.make(cfg.env, **env_kwargs)
-    if not hasattr(env.unwrapped, "set_state"):
-        raise ValueError(f"{cfg.env!r} has no get_state()/set_state(): start_success needs one of this project's envs")
+    if not hasattr(env.unwrapped, "goal_distance"):
+        raise ValueError(f"{cfg.env!r} has no goal_distance(): start_success needs a shortest-path task (maze, puzzle, "
+                         "reach), whose steps are deterministic so that one rollout per start is its outcome")
     counts = start_distribution(env, resets)
     starts = list(counts)
     weight = np.array([counts[s] for s in starts], float) / resets

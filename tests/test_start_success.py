@@ -49,5 +49,5 @@ def test_bad_input_is_refused_naming_it(maze_run, tmp_path):
     with pytest.raises(ValueError, match="resets must be at least 1, got 0"):
         script.start_success(maze_run, resets=0)
     Agent("cartpole_elm", frames=600, out=tmp_path / "cartpole", progress=False).learn().close()
-    with pytest.raises(ValueError, match="'CartPole-v1' has no get_state"):
+    with pytest.raises(ValueError, match="'CartPole-v1' has no goal_distance"):
         script.start_success(tmp_path / "cartpole", resets=2)
