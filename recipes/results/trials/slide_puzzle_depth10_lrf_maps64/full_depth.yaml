@@ -1,0 +1,3 @@
+extends: slide_puzzle_depth10_elm
+model: lrf
+model_kwargs: {num_maps: 64, filter_size: 5, pool_size: 3, pool_stride: 3}
