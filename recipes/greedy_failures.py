@@ -54,6 +54,18 @@ def episode(agent: Agent, env: gymnasium.Env, seed: int) -> dict[str, Any]:
             "end_steps": distance, "end_cycle_period": period}
 
 
+def scored_shortest_path_env(agent: Agent, script: str, why: str = "") -> tuple[gymnasium.Env, dict[str, Any]]:
+    """The env ``agent``'s run is scored on and its ``gymnasium.make`` kwargs, refusing a task
+    without ``goal_distance()`` (naming ``script``, and ``why`` it needs one)."""
+    cfg = agent.config
+    env_kwargs = cfg.env_kwargs_for(evaluation=True)
+    env = gymnasium.make(cfg.env, **env_kwargs)
+    if not hasattr(env.unwrapped, "goal_distance"):
+        raise ValueError(f"{cfg.env!r} has no goal_distance(): {script} needs a shortest-path task "
+                         f"(maze, puzzle, reach){why}")
+    return env, env_kwargs
+
+
 def failures(run: str | Path, episodes: int, first_seed: int = FIRST_SEED) -> dict[str, Any]:
     """The failed episodes of ``run``'s greedy policy among ``episodes`` and a summary of them.
 
@@ -65,12 +77,7 @@ def failures(run: str | Path, episodes: int, first_seed: int = FIRST_SEED) -> di
     if episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {episodes}")
     agent = Agent.load(run)
-    cfg = agent.config
-    env_kwargs = cfg.env_kwargs_for(evaluation=True)
-    env = gymnasium.make(cfg.env, **env_kwargs)
-    if not hasattr(env.unwrapped, "goal_distance"):
-        raise ValueError(f"{cfg.env!r} has no goal_distance(): greedy_failures needs a shortest-path task "
-                         "(maze, puzzle, reach)")
+    env, env_kwargs = scored_shortest_path_env(agent, "greedy_failures")
     rows = [episode(agent, env, first_seed + i) for i in range(episodes)]
     failed = [r for r in rows if not r["success"]]
     summary = {
@@ -80,7 +87,7 @@ def failures(run: str | Path, episodes: int, first_seed: int = FIRST_SEED) -> di
         "ended_stuck": sum(r["end_cycle_period"] == 1 for r in failed),
         "ended_cycling": sum((r["end_cycle_period"] or 0) > 1 for r in failed),
     }
-    return {"run": str(run), "env": cfg.env, "env_kwargs": env_kwargs,
+    return {"run": str(run), "env": agent.config.env, "env_kwargs": env_kwargs,
             "summary": summary, "failures": failed}
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -25,9 +26,13 @@ import gymnasium
 import numpy as np
 import torch
 
-import envs  # noqa: F401  (registers the project's env ids)
-from torchrl_elm.agent import Agent
-from torchrl_elm.atomic_files import write_text_atomic
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # this checkout's recipes/ and torchrl_elm when run as a script
+
+import envs  # noqa: E402, F401  (registers the project's env ids)
+from recipes.greedy_failures import scored_shortest_path_env  # noqa: E402
+from torchrl_elm.agent import Agent  # noqa: E402
+from torchrl_elm.atomic_files import write_text_atomic  # noqa: E402
 
 
 def start_distribution(env: gymnasium.Env, resets: int) -> Counter:
@@ -69,17 +74,13 @@ def start_success(run: str | Path, resets: int = 20_000) -> dict[str, Any]:
     if resets < 1:
         raise ValueError(f"resets must be at least 1, got {resets}")
     agent = Agent.load(run)
-    cfg = agent.config
-    env_kwargs = cfg.env_kwargs_for(evaluation=True)
-    env = gymnasium.make(cfg.env, **env_kwargs)
-    if not hasattr(env.unwrapped, "goal_distance"):
-        raise ValueError(f"{cfg.env!r} has no goal_distance(): start_success needs a shortest-path task (maze, puzzle, "
-                         "reach), whose steps are deterministic so that one rollout per start is its outcome")
+    env, env_kwargs = scored_shortest_path_env(
+        agent, "start_success", ", whose steps are deterministic so that one rollout per start is its outcome")
     counts = start_distribution(env, resets)
     starts = list(counts)
     weight = np.array([counts[s] for s in starts], float) / resets
     success = greedy_outcomes(agent, env, starts)
-    return {"run": str(run), "env": cfg.env, "env_kwargs": env_kwargs, "resets": resets,
+    return {"run": str(run), "env": agent.config.env, "env_kwargs": env_kwargs, "resets": resets,
             "start_states": len(starts), "expected_success": round(float(weight @ success), 4),
             "start_states_failed": int((~success).sum())}
 
