@@ -26,11 +26,15 @@ SUMMARY_KEYS = {"env", "model", "seed", "frames", "train_seconds", "eval_episode
                 "eval_return_std", "eval_success_rate", "threshold", "solve_frames", "solve_seconds"}
 
 
-@pytest.mark.parametrize("model", list(TINY_MODELS))
-def test_train_every_model_on_a_pixel_maze_then_eval_reproduces_it(model, tmp_path, capsys):
+KEYPOINT_CHELM = [*TINY_MODELS["chelm"], "--set", "model_kwargs.keypoints={num_maps: 2}"]
+
+
+@pytest.mark.parametrize("model, model_args", [*TINY_MODELS.items(), ("chelm", KEYPOINT_CHELM)],
+                         ids=[*TINY_MODELS, "chelm-keypoints"])
+def test_train_every_model_on_a_pixel_maze_then_eval_reproduces_it(model, model_args, tmp_path, capsys):
     out = tmp_path / model
     argv = ["train", "--env", "torchrl_elm/Maze-v0", "--model", model, "--out", str(out), "--seed", "3",
-            "--set", "env_kwargs.size=5", "--set", "image_size=16", *TINY, *TINY_MODELS[model]]
+            "--set", "env_kwargs.size=5", "--set", "image_size=16", *TINY, *model_args]
     assert main(argv) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert SUMMARY_KEYS <= set(summary)

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import pytest
+import torch
 
 from torchrl_elm import models
 from torchrl_elm.cli import _parser
 from torchrl_elm.config import ConfigError, load_config
 from torchrl_elm.modules import RandomFeatures, Standardized
 from torchrl_elm.modules.conv_trunk import ConvTrunk
+from torchrl_elm.modules.keypoints import SpatialSoftArgmax
 from torchrl_elm.pipeline import make_agent, make_encoder, make_env
 
 
@@ -62,3 +64,27 @@ def test_inputs_are_standardised_by_the_models_default_unless_the_config_says(mo
                       overrides=["model_kwargs.num_features=16"])
     encoder = make_encoder(cfg, (3, 32, 32), "pixels")
     assert isinstance(encoder, Standardized) is wrapped
+
+
+def test_chelm_with_a_keypoint_trunk_feeds_where_the_filters_respond_to_h_elm_on_raw_pixels():
+    helm = {"hidden_sizes": [8], "num_features": 16}
+    cfg = load_config(env="torchrl_elm/Maze-v0", model="chelm",
+                      model_kwargs={"keypoints": {"num_maps": 4, "temperature": 0.5}, "helm": helm})
+    encoder = make_encoder(cfg, (3, 32, 32), "pixels")
+    assert not isinstance(encoder, Standardized)  # SpatialSoftArgmax z-scores each image itself
+    assert isinstance(encoder.trunk, SpatialSoftArgmax) and encoder.trunk.temperature == 0.5
+    assert encoder.helm.in_shape == (16,)  # (x, y) of 4 maps and their negatives
+    assert list(encoder.parameters()) == []
+    frames = torch.rand(40, 3, 32, 32)
+    features = encoder.fit_(frames).encode(frames)
+    assert features.shape == (40, 16) and torch.isfinite(features).all()
+
+
+def test_chelm_refuses_a_keypoint_trunk_beside_another_trunk():
+    cfg = load_config(env="torchrl_elm/Maze-v0", model="chelm",
+                      model_kwargs={"keypoints": {"num_maps": 4}, "trunk_kwargs": {"channels": [4]}})
+    with pytest.raises(ConfigError, match=r"bad model_kwargs for model 'chelm': chelm takes keypoints or a trunk, not both: got keypoints=\{'num_maps': 4\}"):
+        make_encoder(cfg, (3, 32, 32), "pixels")
+    cfg = load_config(env="torchrl_elm/Maze-v0", model="chelm", model_kwargs={"keypoints": 16})
+    with pytest.raises(ConfigError, match="chelm's keypoints must be a mapping of SpatialSoftArgmax arguments, got 16"):
+        make_encoder(cfg, (3, 32, 32), "pixels")

@@ -77,8 +77,8 @@ class TrainConfig:
     standardize: bool | None = None
     """Standardise every input element (pixel or state entry) by the warm-up frames' mean and std;
     None: the model's default (:attr:`~torchrl_elm.models.ModelSpec.standardize`: yes for every
-    model but ``kpelm``, and for ``chelm`` only with its random trunk: a pre-trained
-    ``model_kwargs.trunk`` reads raw pixels)."""
+    model but ``kpelm``, and for ``chelm`` only with its random conv trunk: a pre-trained
+    ``model_kwargs.trunk`` reads raw pixels, and ``model_kwargs.keypoints`` z-scores each image)."""
     encoder_fit_frames: int = 4000
     """Random frames the learned encoders (helm, chelm) are fitted on before Q-learning (at most
     ``init_random_frames`` are collected; 1,000 left H-ELM's autoencoders too poor on the maze)."""

@@ -24,6 +24,7 @@ from torchrl_elm.modules import (
     QNetwork,
     RandomFeatures,
 )
+from torchrl_elm.modules.keypoints import SpatialSoftArgmax
 
 Builder = Callable[..., FeatureModule]
 """``builder(in_shape=..., seed=..., in_key=..., out_key=..., **kwargs)`` → a feature module
@@ -82,7 +83,16 @@ CHELM_TRUNK_DEFAULTS: dict[str, Any] = {"channels": (16, 32), "kernel_sizes": (5
 """The CH-ELM trunk's architecture when ``model_kwargs`` names none (and no weights file)."""
 
 
-def _build_chelm(*, trunk: Any = None, trunk_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> FeatureModule:
+def _build_chelm(*, trunk: Any = None, trunk_kwargs: dict[str, Any] | None = None,
+                 keypoints: dict[str, Any] | None = None, **kwargs: Any) -> FeatureModule:
+    if keypoints is not None:  # KP-ELM's keypoint layer (its SpatialSoftArgmax arguments) as the trunk
+        if trunk is not None or trunk_kwargs is not None:
+            raise TypeError(f"chelm takes keypoints or a trunk, not both: got keypoints={keypoints!r}, "
+                             f"trunk={trunk!r}, trunk_kwargs={trunk_kwargs!r}")
+        if not isinstance(keypoints, dict):
+            raise TypeError(f"chelm's keypoints must be a mapping of SpatialSoftArgmax arguments, got {keypoints!r}")
+        trunk = SpatialSoftArgmax(in_shape=kwargs["in_shape"], seed=kwargs["seed"], **keypoints)
+        return CHELMEncoder(trunk=trunk, **kwargs)
     if trunk is None:  # no weights given: a seeded, frozen random conv trunk
         torch.manual_seed(kwargs["seed"])
         conv = ConvTrunk(in_channels=kwargs["in_shape"][0], **(trunk_kwargs or CHELM_TRUNK_DEFAULTS))
@@ -107,7 +117,7 @@ register_model(ModelSpec(
     standardize=False,
 ))
 register_model(ModelSpec(
-    "chelm", "CH-ELM: a frozen CNN trunk (random, pre-trained, or a DQN run's) + H-ELM", _build_chelm,
+    "chelm", "CH-ELM: a frozen CNN trunk (random, pre-trained, a DQN run's, or keypoints) + H-ELM", _build_chelm,
     {"helm": {"hidden_sizes": (512,), "num_features": 1024, "scale_s": 10.0}},
     image_only=True,
 ))

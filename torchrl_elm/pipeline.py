@@ -237,7 +237,8 @@ def standardizes(cfg: TrainConfig) -> bool:
     """Whether the encoder's input is standardised: ``cfg.standardize``, or when unset the model's
     default — but not for CH-ELM with a pre-trained ``model_kwargs.trunk`` (a weights file or a DQN
     run), whose convs read pixels as they were trained on them: standardised, the digits trunk's
-    sorting-by-shape run held out 7.2 where raw pixels gave 8.4 (recipes/README.md).
+    sorting-by-shape run held out 7.2 where raw pixels gave 8.4 (recipes/README.md); nor with a
+    keypoint trunk (``model_kwargs.keypoints``), which z-scores each image itself as KP-ELM does.
 
     Examples:
         >>> from torchrl_elm.config import load_config
@@ -247,10 +248,12 @@ def standardizes(cfg: TrainConfig) -> bool:
         True
         >>> standardizes(load_config(model="chelm")), standardizes(load_config(model="chelm", model_kwargs={"trunk": "t.pt"}))
         (True, False)
+        >>> standardizes(load_config(model="chelm", model_kwargs={"keypoints": {"num_maps": 16}}))
+        False
     """
     if cfg.standardize is not None:
         return cfg.standardize
-    if cfg.model == "chelm" and cfg.model_kwargs.get("trunk") is not None:
+    if cfg.model == "chelm" and (cfg.model_kwargs.get("trunk") is not None or "keypoints" in cfg.model_kwargs):
         return False
     return MODELS[cfg.model].standardize
 

@@ -40,7 +40,9 @@ class CHELMEncoder(FeatureModule):
     on the trunk features of the fit data.
 
     The trunk can be any ``nn.Module`` mapping ``(N, C, H, W)`` to any ``(N, ...)`` (e.g. the
-    ``nn.Sequential`` of convs of a trained DQN), or a path to weights of a :class:`ConvTrunk`
+    ``nn.Sequential`` of convs of a trained DQN), a :class:`FeatureModule` read by its ``encode``
+    (a :class:`~torchrl_elm.modules.keypoints.SpatialSoftArgmax` keypoint layer), or a path to
+    weights of a :class:`ConvTrunk`
     (see :meth:`from_state_dict`; ``ConvTrunk.save`` and
     :func:`~torchrl_elm.modules.conv_trunk.pretrain_conv_trunk` produce them). No weights are
     downloaded.
@@ -91,7 +93,7 @@ class CHELMEncoder(FeatureModule):
         self.trunk = freeze_as_buffers(trunk).eval()
         ref = next(self.trunk.buffers(), None)
         with torch.no_grad():
-            probe = self.trunk(
+            probe = self._apply_trunk(
                 torch.zeros(1, *self.in_shape, device=ref.device if ref is not None else None)
             )
         if not isinstance(probe, Tensor) or probe.ndim < 2 or probe.shape[0] != 1:
@@ -149,10 +151,14 @@ class CHELMEncoder(FeatureModule):
         self.trunk.eval()  # frozen: BatchNorm/Dropout always in inference mode
         return self
 
+    def _apply_trunk(self, x: Tensor) -> Tensor:
+        """The trunk on ``(N, C, H, W)``: a :class:`FeatureModule` (keypoints) by ``encode``, else called."""
+        return self.trunk.encode(x) if isinstance(self.trunk, FeatureModule) else self.trunk(x)
+
     def trunk_features(self, x: Tensor) -> Tensor:
         """Flattened trunk output of a ``(N, C, H, W)`` float tensor."""
         x = x.to(self.helm.final_random.dtype)
-        return self.trunk(x).reshape(x.shape[0], -1)
+        return self._apply_trunk(x).reshape(x.shape[0], -1)
 
     def _encode_flat(self, x: Tensor) -> Tensor:
         if not self.fitted:
