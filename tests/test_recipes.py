@@ -70,6 +70,8 @@ def test_config_loads_and_names_env_and_model(path):
     ("maze_helm", ["model_kwargs.hidden_sizes=[16]", "model_kwargs.num_features=32"]),
     ("rock_paper_scissors_lrf", ["model_kwargs.num_maps=2"]),
     ("target_reach_any_kpelm", ["model_kwargs.num_maps=2", "model_kwargs.num_features=32"]),
+    ("target_reach_any_chelm", ["model_kwargs.keypoints.num_maps=2", "model_kwargs.helm.hidden_sizes=[8]",
+                                "model_kwargs.helm.num_features=16"]),
     ("cartpole_elm", ["model_kwargs.num_features=16"]),
     ("maze_dqn", ["model_kwargs.channels=[4]", "model_kwargs.kernel_sizes=[3]", "model_kwargs.strides=[2]",
                   "model_kwargs.hidden=[8]", "updates_per_batch=2", "batch_size=8"]),

@@ -144,8 +144,8 @@ def env_default_recipes(env: str) -> list[str]:
 
     Example:
         >>> env_default_recipes("torchrl_elm/TargetReach-v0")  # doctest: +NORMALIZE_WHITESPACE
-        ['target_reach_any_dqn', 'target_reach_any_elm', 'target_reach_any_helm',
-         'target_reach_any_kpelm']
+        ['target_reach_any_chelm', 'target_reach_any_dqn', 'target_reach_any_elm',
+         'target_reach_any_helm', 'target_reach_any_kpelm']
     """
     return [r.name for r in _scored_at_env_defaults(env)]
 
