@@ -23,8 +23,8 @@ from torchrl_elm.modules import (
     LRFEncoder,
     QNetwork,
     RandomFeatures,
+    SpatialSoftArgmax,
 )
-from torchrl_elm.modules.keypoints import SpatialSoftArgmax
 
 Builder = Callable[..., FeatureModule]
 """``builder(in_shape=..., seed=..., in_key=..., out_key=..., **kwargs)`` → a feature module
