@@ -5,9 +5,12 @@
 # (recipes/probe_q_star.py, 20,000 states; 16 colour filters at temperature 0.3: 94%, and 29% of
 # the states 3-4 moves out). Seed 0, 40,000 frames, held-out success at depth 10: 0.1 with 1,024
 # units and ridge 1e-4 (Q drifted to 3, above any return), 0.45 with ridge 1e-3, 0.7 with 2,048
-# units (0.85 after 80,000 frames, periodic 0.65-0.9 from 40,000 on), 0.95 with 4,096.
+# units (0.85 after 80,000 frames, periodic 0.65-0.9 from 40,000 on), 0.95 with 4,096. With half the
+# walks full (seeds 0, 1) 4,096 units held 0.859, 0.812 over every scored start
+# (recipes/start_success.py) and 8,192 hold 0.930, 0.904 (seeds 0-4: mean 0.891, 3/5 seeds at the
+# 20-episode bar): more units lift it, still short of the bar.
 extends: slide_puzzle_depth10_helm
 model: kpelm
-model_kwargs: {num_maps: 32, filter_size: 5, temperature: 1.0, num_features: 4096, input_scale: 2.0}
+model_kwargs: {num_maps: 32, filter_size: 5, temperature: 1.0, num_features: 8192, input_scale: 2.0}
 standardize: false
 ridge: 1.0e-3
