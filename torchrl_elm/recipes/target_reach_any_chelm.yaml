@@ -5,7 +5,8 @@
 # digits trunk's features fit the exact Q* with 46% optimal actions, the random conv trunk's
 # on blurred frames 80%; keypoints then H-ELM 90% (recipes/probe_q_star.py, 20,000 states; without
 # the sparse autoencoder, the random tanh layer alone on the keypoints, 45%). Ridge 1e-4, 32 maps
-# and a solve every 2,000 frames each lifted the held-out success over 1e-3, 16 maps and 1,000:
+# and a solve every 2,000 frames each lifted the mean held-out success of seeds 0 and 1 over 1e-3,
+# 16 maps and 1,000 (by 0.035-0.06 on 100 episodes); together:
 # 5 seeds 4/5, 0.89 on 100 episodes on average (recipes/README.md, CH-ELM on keypoints).
 extends: target_reach_any_kpelm
 model: chelm
