@@ -75,6 +75,8 @@ def test_chelm_with_a_keypoint_trunk_feeds_where_the_filters_respond_to_h_elm_on
     assert isinstance(encoder.trunk, SpatialSoftArgmax) and encoder.trunk.temperature == 0.5
     assert encoder.helm.in_shape == (16,)  # (x, y) of 4 maps and their negatives
     assert list(encoder.parameters()) == []
+    unset = load_config(env="torchrl_elm/Maze-v0", model="chelm", model_kwargs={"keypoints": None, "helm": helm})
+    assert isinstance(make_encoder(unset, (3, 32, 32), "pixels"), Standardized)  # null: the random conv trunk
     frames = torch.rand(40, 3, 32, 32)
     features = encoder.fit_(frames).encode(frames)
     assert features.shape == (40, 16) and torch.isfinite(features).all()

@@ -253,7 +253,7 @@ def standardizes(cfg: TrainConfig) -> bool:
     """
     if cfg.standardize is not None:
         return cfg.standardize
-    if cfg.model == "chelm" and (cfg.model_kwargs.get("trunk") is not None or "keypoints" in cfg.model_kwargs):
+    if cfg.model == "chelm" and (cfg.model_kwargs.get("trunk") is not None or cfg.model_kwargs.get("keypoints") is not None):
         return False
     return MODELS[cfg.model].standardize
 
