@@ -8,7 +8,8 @@
 # units (0.85 after 80,000 frames, periodic 0.65-0.9 from 40,000 on), 0.95 with 4,096. With half the
 # walks full (seeds 0, 1) 4,096 units held 0.859, 0.812 over every scored start
 # (recipes/start_success.py) and 8,192 hold 0.930, 0.904 (seeds 0-4: mean 0.891, 3/5 seeds at the
-# 20-episode bar): more units lift it, still short of the bar.
+# 20-episode bar): more units lift it, still short of the bar. Input scale 3: mean 0.915, 3/5, two
+# seeds lower and three higher, within the seeds' spread.
 extends: slide_puzzle_depth10_helm
 model: kpelm
 model_kwargs: {num_maps: 32, filter_size: 5, temperature: 1.0, num_features: 8192, input_scale: 2.0}
