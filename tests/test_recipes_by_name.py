@@ -118,15 +118,17 @@ PROTOCOL = ("env", "env_kwargs", "eval_env_kwargs", "frames", "image_size", "gra
             "eval_interval", "eval_episodes", "eval_fresh_seeds", "stop_on_solve", "stop_streak", "threshold")
 
 
-def test_each_hard_task_pairs_an_elm_recipe_with_a_dqn_one_on_the_same_protocol(capsys):
+def test_each_hard_task_pairs_its_elm_recipes_with_a_dqn_one_on_the_same_protocol(capsys):
     hard = [r for r in recipes() if r.tier == "hard"]
     tasks = {r.name.rsplit("_", 1)[0] for r in hard}
     assert len(tasks) == 6 and not any(r.is_default for r in hard)
     for task in tasks:
-        elm, dqn = ([load_config(recipe_path(r.name)) for r in hard if r.name.startswith(task + "_")
+        elm, dqn = ([load_config(recipe_path(r.name)) for r in hard if r.name.rsplit("_", 1)[0] == task
                      and (r.model == "dqn") == is_dqn] for is_dqn in (False, True))
-        assert len(elm) == 1 and len(dqn) == 1, task
-        assert {k: getattr(elm[0], k) for k in PROTOCOL} == {k: getattr(dqn[0], k) for k in PROTOCOL}, task
+        assert len(elm) >= 1 and len(dqn) == 1, task
+        for cfg in elm:
+            assert {k: getattr(cfg, k) for k in PROTOCOL} == {k: getattr(dqn[0], k) for k in PROTOCOL}, (task, cfg.model)
+    assert {r.model for r in hard if r.name.startswith("target_reach_3links_")} == {"kpelm", "chelm", "dqn"}
     assert main(["recipes", "--tier", "hard"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert {line.split()[0] for line in lines[1:-1]} == {r.name for r in hard}

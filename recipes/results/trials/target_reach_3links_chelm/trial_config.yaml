@@ -1,0 +1,3 @@
+extends: target_reach_any_chelm
+env_kwargs: {links: 3}
+tags: [hard]
