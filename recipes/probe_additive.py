@@ -6,10 +6,11 @@ target, one tile), and the read-out is then a sum of one function per object's o
 probe fits the exact ``Q*(s, a)`` with the most general such sum — a free value for every
 (object, object state, action), i.e. one-hot features of each object's state — by least squares
 on the states ``probe_q_star.py`` samples (one random action per state, the recipe's ridge),
-and scores the greedy action on held-out states, beside a uniformly random action's rate. A low
-rate bounds every read-out that is a sum over objects, however rich each object's features are;
-only features that see two objects at once (a hidden nonlinear layer over the whole frame,
-keypoints then a random layer) can pass it.
+and scores the greedy action on held-out states, beside a uniformly random action's rate. Every
+read-out that is a sum over objects, however rich each object's features are, lies in this
+class, so its least-squares fit (what a closed-form solve computes) fits Q* no better; a rate
+near chance says only features that see two objects at once (a hidden nonlinear layer over the
+whole frame, keypoints then a random layer) can order the actions.
 
 The objects:
 
