@@ -99,7 +99,7 @@ class OracleMixin:
 
         Returns:
             ``dict(observations=(n, H, W, 3) uint8, q_star=(n, A) float64,
-            optimal_action_mask=(n, A) bool)``.
+            optimal_action_mask=(n, A) bool, states=the n states of evaluation_states(n, seed))``.
 
         Examples:
             >>> import envs, gymnasium
@@ -115,8 +115,9 @@ class OracleMixin:
             saved = self.get_state()
         except RuntimeError:  # not reset yet
             saved = None
+        states = self.evaluation_states(n, seed)
         observations, q_values, masks = [], [], []
-        for state in self.evaluation_states(n, seed):
+        for state in states:
             observations.append(self.set_state(state))
             q = self.q_star(gamma)
             mask = np.zeros(q.shape, dtype=bool)
@@ -129,6 +130,7 @@ class OracleMixin:
             "observations": np.stack(observations),
             "q_star": np.stack(q_values),
             "optimal_action_mask": np.stack(masks),
+            "states": states,
         }
 
 

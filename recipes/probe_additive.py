@@ -44,7 +44,7 @@ sys.path.insert(0, str(ROOT))  # this checkout's recipes/ and torchrl_elm when r
 import envs  # noqa: E402, F401  (registers the project's env ids)
 from envs.slide_puzzle import SlidePuzzleEnv  # noqa: E402
 from envs.target_reach import TargetReachEnv  # noqa: E402
-from recipes.probe_q_star import rate_by_steps  # noqa: E402
+from recipes.probe_q_star import by_steps_text, optimal_actions_taken, rate_by_steps, results_path  # noqa: E402
 from torchrl_elm.atomic_files import write_text_atomic  # noqa: E402
 from torchrl_elm.config import load_config  # noqa: E402
 from torchrl_elm.machine import machine_info  # noqa: E402
@@ -96,24 +96,19 @@ def probe(cfg, train_states: int, test_states: int, seed: int) -> dict:
     env = gymnasium.make(cfg.env, **cfg.env_kwargs_for(evaluation=True)).unwrapped  # the scored task
     train = env.sample_eval_set(train_states, seed=seed, gamma=cfg.gamma)
     test = env.sample_eval_set(test_states, seed=seed + 1, gamma=cfg.gamma)
-    x_train = one_hot_objects(env, env.evaluation_states(train_states, seed))
-    x_test = one_hot_objects(env, env.evaluation_states(test_states, seed + 1))
+    x_train, x_test = one_hot_objects(env, train["states"]), one_hot_objects(env, test["states"])
     q_star = torch.as_tensor(train["q_star"])
     action = torch.randint(q_star.shape[1], (train_states,), generator=torch.Generator().manual_seed(seed))
     head = LstsqHead(in_features=x_train.shape[1], out_features=q_star.shape[1], per_output=True,
                      ridge=cfg.ridge)
     head.accumulate(x_train, q_star[torch.arange(train_states), action], action=action).solve_()
-
-    def optimal(x, mask) -> torch.Tensor:
-        return torch.as_tensor(mask)[torch.arange(len(x)), head.predict(x).argmax(-1)].double()
-
-    test_correct = optimal(x_test, test["optimal_action_mask"])
+    test_correct = optimal_actions_taken(head, x_test, test["optimal_action_mask"])
     return {
         "train_states": train_states,
         "test_states": test_states,
         "features": x_train.shape[1],
         "train_q_rmse": float((head.predict(x_train).double() - q_star).pow(2).mean().sqrt()),
-        "train_optimal_action_rate": float(optimal(x_train, train["optimal_action_mask"]).mean()),
+        "train_optimal_action_rate": float(optimal_actions_taken(head, x_train, train["optimal_action_mask"]).mean()),
         "test_optimal_action_rate": float(test_correct.mean()),
         "test_uniform_action_rate": float(torch.as_tensor(test["optimal_action_mask"]).double().mean()),
         "test_optimal_action_rate_by_steps_to_goal": rate_by_steps(test_correct, torch.as_tensor(test["q_star"]),
@@ -139,13 +134,9 @@ def main() -> None:
         print(f"{Path(args.config).stem} {args.set or ''} states={n}: sum over objects, {row['features']} "
               f"indices: Q* RMSE {row['train_q_rmse']:.3f}, optimal action {row['train_optimal_action_rate']:.3f} "
               f"(train) {row['test_optimal_action_rate']:.3f} (held out; a uniform action "
-              f"{row['test_uniform_action_rate']:.3f}); by steps to the goal: " + ", ".join(
-                  f"{name}: {b['rate']:.3f} ({b['states']})"
-                  for name, b in row["test_optimal_action_rate_by_steps_to_goal"].items()), flush=True)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    name = f"{Path(args.config).stem}{'_' + '_'.join(args.set) if args.set else ''}.json"
-    path = out / name.replace("=", "-").replace("/", "-")
+              f"{row['test_uniform_action_rate']:.3f}); by steps to the goal: "
+              + by_steps_text(row["test_optimal_action_rate_by_steps_to_goal"]), flush=True)
+    path = results_path(args.out, args.config, args.set)
     write_text_atomic(path, json.dumps({"config": cfg.to_dict(), "overrides": args.set, "machine": machine_info(),
                                         "rows": rows}, indent=2))
     print(f"results: {path}")

@@ -51,10 +51,10 @@ def observations(raw, cfg) -> torch.Tensor:
     return td["pixels"]
 
 
-def optimal_actions_taken(encoder, head, obs, mask) -> torch.Tensor:
-    """1.0 where the fitted Q's greedy action is optimal, per state."""
-    greedy = head.predict(encoder.encode(obs)).argmax(-1)
-    return mask[torch.arange(len(mask)), greedy].double()
+def optimal_actions_taken(head, features, mask) -> torch.Tensor:
+    """1.0 where the fitted Q's greedy action on ``features`` is optimal (``mask``), per state."""
+    greedy = head.predict(features).argmax(-1)
+    return torch.as_tensor(mask)[torch.arange(len(features)), greedy].double()
 
 
 STEP_BINS = ((1, 1), (2, 2), (3, 4), (5, 8), (9, None))
@@ -80,6 +80,25 @@ def rate_by_steps(correct: torch.Tensor, q_star: torch.Tensor, gamma: float) -> 
     return bins
 
 
+def by_steps_text(bins: dict[str, dict[str, float]]) -> str:
+    """One line of :func:`rate_by_steps`' bins: ``"1: 0.500 (2), 2: 1.000 (1)"``."""
+    return ", ".join(f"{name}: {b['rate']:.3f} ({b['states']})" for name, b in bins.items())
+
+
+def results_path(out: str | Path, config: str, extras: list[str]) -> Path:
+    """``out/<config stem>[_<extras>].json``, ``out`` created; ``=`` and ``/`` (a --set value may hold a
+    path) become ``-``.
+
+    Example:
+        >>> results_path("/tmp/probes", "maze_helm", ["model_kwargs.num_features=64"]).name
+        'maze_helm_model_kwargs.num_features-64.json'
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    file_name = f"{Path(config).stem}{'_' + '_'.join(extras) if extras else ''}.json"
+    return out / file_name.replace("=", "-").replace("/", "-")
+
+
 def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: int | None = None) -> dict:
     """The fit of ``Q*`` on ``train_states`` and its held-out scores; the encoder is fitted on the
     first ``encoder_states`` of them (all if None), as training fits it on its warm-up frames."""
@@ -100,7 +119,7 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
     head.accumulate(features, q_star[torch.arange(train_states), action], action=action).solve_()
     fit_seconds = time.perf_counter() - tic
     rmse = float((head.predict(features).double() - q_star).pow(2).mean().sqrt())
-    test_correct = optimal_actions_taken(encoder, head, x_test, torch.as_tensor(test["optimal_action_mask"]))
+    test_correct = optimal_actions_taken(head, encoder.encode(x_test), test["optimal_action_mask"])
     by_steps = {}
     if isinstance(env, ShortestPathOracle) and 0 < cfg.gamma < 1:
         by_steps = {"test_optimal_action_rate_by_steps_to_goal":
@@ -111,8 +130,7 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
         "encoder_fit_states": len(x_fit),
         "features": features.shape[-1],
         "train_q_rmse": rmse,
-        "train_optimal_action_rate": float(optimal_actions_taken(encoder, head, x_train,
-                                                                 torch.as_tensor(train["optimal_action_mask"])).mean()),
+        "train_optimal_action_rate": float(optimal_actions_taken(head, features, train["optimal_action_mask"]).mean()),
         "test_optimal_action_rate": float(test_correct.mean()),
         **by_steps,
         "fit_seconds": fit_seconds,
@@ -145,14 +163,10 @@ def main() -> None:
               f"(encoder fitted on {row['encoder_fit_states']} states), "
               f"fit {row['fit_seconds']:.1f} s", flush=True)
         if "test_optimal_action_rate_by_steps_to_goal" in row:
-            print("  held out by steps to the goal: " + ", ".join(
-                f"{name}: {b['rate']:.3f} ({b['states']})"
-                for name, b in row["test_optimal_action_rate_by_steps_to_goal"].items()), flush=True)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+            print("  held out by steps to the goal: " + by_steps_text(row["test_optimal_action_rate_by_steps_to_goal"]),
+                  flush=True)
     extras = [*args.set, *([f"encoder_states={args.encoder_states}"] if args.encoder_states else [])]
-    file_name = f"{Path(args.config).stem}{'_' + '_'.join(extras) if extras else ''}.json"
-    path = out / file_name.replace("=", "-").replace("/", "-")  # a --set value may hold a path
+    path = results_path(args.out, args.config, extras)
     path.write_text(json.dumps({"config": cfg.to_dict(), "overrides": args.set, "machine": machine_info(),
                                 "rows": rows}, indent=2))
     print(f"results: {path}")

@@ -109,6 +109,7 @@ def test_sample_eval_set(env_id):
     # the observation of a state is what set_state returns and what the env shows
     state = env.unwrapped.evaluation_states(1, seed=5)[0]
     np.testing.assert_array_equal(env.unwrapped.set_state(state), data["observations"][0])
+    assert data["states"][0] == state and len(data["states"]) == 16  # the states those rows are of
 
 
 def test_sample_eval_set_before_reset():
