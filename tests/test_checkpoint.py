@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 
 import pytest
@@ -41,3 +42,21 @@ def test_missing_or_foreign_files_are_clear_errors(tmp_path):
     torch.save({"weights": 1}, tmp_path / "other.pt")
     with pytest.raises(ValueError, match="not a torchrl_elm checkpoint"):
         load_checkpoint(tmp_path / "other.pt")
+
+
+def test_a_full_disk_is_an_os_error_naming_the_checkpoint(tmp_path, monkeypatch):
+    save_checkpoint(tmp_path, PAYLOAD)
+
+    def full_disk_save(payload, handle):  # what torch.save raises when the disk fills mid-write
+        try:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        except OSError:
+            raise RuntimeError("[enforce fail at inline_container.cc:672] . unexpected pos 4779648 vs 4779544")
+
+    monkeypatch.setattr(torch, "save", full_disk_save)
+    with pytest.raises(OSError, match=r"could not write .*checkpoint\.pt: No space left on device") as caught:
+        save_checkpoint(tmp_path, {**PAYLOAD, "config": {"seed": 2}})
+    assert caught.value.errno == errno.ENOSPC
+    monkeypatch.undo()
+    assert load_checkpoint(tmp_path)["config"] == {"seed": 1}
+    assert [p.name for p in tmp_path.iterdir()] == ["checkpoint.pt"]

@@ -55,7 +55,10 @@ def write_atomic(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
     """Calls ``write(handle)`` on a temporary file, fsyncs it and renames it to ``path``.
 
     A crash or an exception at any point leaves ``path`` as it was (the exception also removes
-    the temporary). The file gets ordinary permissions (``0o666`` minus the umask).
+    the temporary). The file gets ordinary permissions (``0o666`` minus the umask). A failure of
+    the file system (a full disk, a lost mount) is raised as an ``OSError`` naming ``path``, also
+    where ``write`` reported it as something else (``torch.save`` turns a full disk into a
+    ``RuntimeError`` about zip positions).
 
     Args:
         path: the file to (re)place; its folder must exist.
@@ -73,11 +76,24 @@ def write_atomic(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
             os.fsync(handle.fileno())
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         Path(tmp).unlink(missing_ok=True)
-        raise
+        cause = _os_error_behind(err)
+        if cause is None:
+            raise
+        raise OSError(cause.errno, f"could not write {path}: {cause.strerror}") from err
     fsync_dir(path.parent)
     return path
+
+
+def _os_error_behind(err: BaseException) -> OSError | None:
+    """The OSError with an errno that ``err`` is or was raised while handling, if any."""
+    seen: BaseException | None = err
+    while seen is not None:
+        if isinstance(seen, OSError) and seen.errno is not None:
+            return seen
+        seen = seen.__cause__ or seen.__context__
+    return None
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:
