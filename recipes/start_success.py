@@ -6,7 +6,10 @@ For the shortest-path tasks (maze, puzzle, reach: deterministic steps, ``get_sta
 of the env the run is scored on (``reset(seed)`` then ``get_state()``), rolls the run's greedy
 policy (``Agent.load``) out once from every distinct start (the envs and the policy are
 deterministic, so once is exact), and weighs each start's outcome by how often it was drawn: the
-expected held-out success, up to the sampling of the weights.
+expected held-out success, up to the sampling of the weights. From it follows how likely the
+run's own final evaluation (``eval_episodes`` fresh starts, each a success with that
+probability) is to reach its threshold: ``gate_pass_probability``, which says whether a pass or
+a fail at the 20-episode gate was the policy or the draw.
 
 Usage::
 
@@ -17,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections import Counter
 from pathlib import Path
@@ -33,6 +37,7 @@ import envs  # noqa: E402, F401  (registers the project's env ids)
 from recipes.greedy_failures import scored_shortest_path_env  # noqa: E402
 from torchrl_elm.agent import Agent  # noqa: E402
 from torchrl_elm.atomic_files import write_text_atomic  # noqa: E402
+from torchrl_elm.training_loop import resolved_threshold  # noqa: E402
 
 
 def start_distribution(env: gymnasium.Env, resets: int) -> Counter:
@@ -64,6 +69,22 @@ def greedy_outcomes(agent: Agent, env: gymnasium.Env, starts: list[Any]) -> np.n
     return success
 
 
+def gate_pass_probability(expected_success: float, episodes: int, threshold: float) -> float:
+    """P(a mean of ``episodes`` independent successes, each with ``expected_success``, is ≥ ``threshold``).
+
+    Example:
+        >>> round(gate_pass_probability(0.9, 20, 0.9), 3)  # 18 or more of 20
+        0.677
+    """
+    if not 0.0 <= expected_success <= 1.0:
+        raise ValueError(f"expected_success must be in [0, 1], got {expected_success}")
+    if episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {episodes}")
+    needed = math.ceil(threshold * episodes - 1e-9)
+    return sum(math.comb(episodes, k) * expected_success**k * (1 - expected_success) ** (episodes - k)
+               for k in range(max(needed, 0), episodes + 1))
+
+
 def start_success(run: str | Path, resets: int = 20_000) -> dict[str, Any]:
     """Expected greedy success of ``run`` over its scored env's start distribution.
 
@@ -78,11 +99,18 @@ def start_success(run: str | Path, resets: int = 20_000) -> dict[str, Any]:
         agent, "start_success", ", whose steps are deterministic so that one rollout per start is its outcome")
     counts = start_distribution(env, resets)
     starts = list(counts)
-    weight = np.array([counts[s] for s in starts], float) / resets
+    draws = np.array([counts[s] for s in starts])
     success = greedy_outcomes(agent, env, starts)
-    return {"run": str(run), "env": agent.config.env, "env_kwargs": env_kwargs, "resets": resets,
-            "start_states": len(starts), "expected_success": round(float(weight @ success), 4),
-            "start_states_failed": int((~success).sum())}
+    expected = int(draws @ success) / resets  # whole draws: exactly 1.0 when every start succeeds
+    report = {"run": str(run), "env": agent.config.env, "env_kwargs": env_kwargs, "resets": resets,
+              "start_states": len(starts), "expected_success": round(expected, 4),
+              "start_states_failed": int((~success).sum())}
+    threshold = resolved_threshold(agent.config)
+    if threshold is not None:
+        episodes = agent.config.eval_episodes
+        report.update(threshold=threshold, eval_episodes=episodes,
+                      gate_pass_probability=round(gate_pass_probability(expected, episodes, threshold), 4))
+    return report
 
 
 def main() -> None:

@@ -51,3 +51,22 @@ def test_bad_input_is_refused_naming_it(maze_run, tmp_path):
     Agent("cartpole_elm", frames=600, out=tmp_path / "cartpole", progress=False).learn().close()
     with pytest.raises(ValueError, match="'CartPole-v1' has no goal_distance"):
         script.start_success(tmp_path / "cartpole", resets=2)
+
+
+def test_the_report_gives_the_chance_that_the_runs_own_final_evaluation_passes(maze_run):
+    report = script.start_success(maze_run, resets=40)
+    assert report["threshold"] == 0.9 and report["eval_episodes"] == Agent.load(maze_run).config.eval_episodes
+    expected = script.gate_pass_probability(report["expected_success"], report["eval_episodes"], 0.9)
+    assert report["gate_pass_probability"] == round(expected, 4)
+
+
+@pytest.mark.parametrize(("p", "episodes", "threshold", "want"), [
+    (1.0, 20, 0.9, 1.0), (0.0, 20, 0.9, 0.0), (0.5, 2, 0.5, 0.75), (0.9, 20, 0.9, 0.9**20 + 20 * 0.9**19 * 0.1
+                                                                     + 190 * 0.9**18 * 0.01)])
+def test_gate_pass_probability_is_the_binomial_tail_at_the_threshold(p, episodes, threshold, want):
+    assert script.gate_pass_probability(p, episodes, threshold) == pytest.approx(want)
+
+
+def test_gate_pass_probability_refuses_what_is_not_a_probability():
+    with pytest.raises(ValueError, match="expected_success must be in"):
+        script.gate_pass_probability(1.2, 20, 0.9)
