@@ -51,7 +51,7 @@ def test_a_full_disk_is_an_os_error_naming_the_checkpoint(tmp_path, monkeypatch)
         try:
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         except OSError:
-            raise RuntimeError("[enforce fail at inline_container.cc:672] . unexpected pos 4779648 vs 4779544")
+            raise RuntimeError("[enforce fail at inline_container.cc:672] . unexpected pos 4779648 vs 4779544")  # noqa: B904 (as torch.save: implicit chaining)
 
     monkeypatch.setattr(torch, "save", full_disk_save)
     with pytest.raises(OSError, match=r"could not write .*checkpoint\.pt: No space left on device") as caught:
