@@ -78,7 +78,7 @@ def write_atomic(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
         os.replace(tmp, path)
     except BaseException as err:
         Path(tmp).unlink(missing_ok=True)
-        cause = _os_error_behind(err)
+        cause = _os_error_behind(err) if isinstance(err, Exception) else None  # not a Ctrl-C
         if cause is None:
             raise
         raise OSError(cause.errno, f"could not write {path}: {cause.strerror}") from err
