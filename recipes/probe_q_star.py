@@ -7,7 +7,11 @@ each — and scored on held-out states by the optimal-action rate: how often the
 fitted Q is an optimal action. If that is low, fitted Q-iteration with the same features and data
 cannot do better, whatever its targets. On shortest-path tasks (maze, puzzle, reach) the held-out
 rate is also given by the states' distance to the goal (``Q* = γ^d(s′)``), which tells a
-representation that blurs the last steps from one that cannot plan far.
+representation that blurs the last steps from one that cannot plan far. Where the scored states
+are few (the puzzle at depth 10: 342 boards, the maze's start cells), most held-out states were
+fitted too; the rate over the held-out states whose frame no fitted state has
+(``test_optimal_action_rate_unseen``, with ``test_states_unseen``) is the one that measures
+generalisation — fit fewer ``--states`` than there are to see it.
 
 Usage::
 
@@ -51,6 +55,14 @@ def observations(raw, cfg) -> torch.Tensor:
     return td["pixels"]
 
 
+def unseen_in(frames, fitted) -> torch.Tensor:
+    """Which of ``frames`` are none of the ``fitted`` ones (byte for byte): a held-out draw
+    from a small state set (the puzzle scored at depth 10: 342 boards) is mostly a fitted state, and
+    only the unseen ones test generalisation."""
+    seen = {frame.tobytes() for frame in fitted}
+    return torch.tensor([frame.tobytes() not in seen for frame in frames], dtype=torch.bool)
+
+
 def optimal_actions_taken(head, features, mask) -> torch.Tensor:
     """1.0 where the fitted Q's greedy action on ``features`` is optimal (``mask``), per state."""
     greedy = head.predict(features).argmax(-1)
@@ -83,6 +95,13 @@ def rate_by_steps(correct: torch.Tensor, q_star: torch.Tensor, gamma: float) -> 
 def by_steps_text(bins: dict[str, dict[str, float]]) -> str:
     """One line of :func:`rate_by_steps`' bins: ``"1: 0.500 (2), 2: 1.000 (1)"``."""
     return ", ".join(f"{name}: {b['rate']:.3f} ({b['states']})" for name, b in bins.items())
+
+
+def unseen_text(row: dict) -> str:
+    """The held-out rate on states the fit never saw, for the printed line."""
+    if row["test_optimal_action_rate_unseen"] is None:
+        return "every held-out state was fitted"
+    return f"{row['test_optimal_action_rate_unseen']:.3f} on the {row['test_states_unseen']} never fitted"
 
 
 def results_path(out: str | Path, config: str, extras: list[str]) -> Path:
@@ -120,6 +139,7 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
     fit_seconds = time.perf_counter() - tic
     rmse = float((head.predict(features).double() - q_star).pow(2).mean().sqrt())
     test_correct = optimal_actions_taken(head, encoder.encode(x_test), test["optimal_action_mask"])
+    unseen = unseen_in(test["observations"], train["observations"])
     by_steps = {}
     if isinstance(env, ShortestPathOracle) and 0 < cfg.gamma < 1:
         by_steps = {"test_optimal_action_rate_by_steps_to_goal":
@@ -132,6 +152,8 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
         "train_q_rmse": rmse,
         "train_optimal_action_rate": float(optimal_actions_taken(head, features, train["optimal_action_mask"]).mean()),
         "test_optimal_action_rate": float(test_correct.mean()),
+        "test_states_unseen": int(unseen.sum()),
+        "test_optimal_action_rate_unseen": float(test_correct[unseen].mean()) if unseen.any() else None,
         **by_steps,
         "fit_seconds": fit_seconds,
     }
@@ -159,7 +181,7 @@ def main() -> None:
         rows.append(row)
         print(f"{Path(args.config).stem} {args.set or ''} states={n}: Q* RMSE {row['train_q_rmse']:.3f}, "
               f"optimal action {row['train_optimal_action_rate']:.3f} (train) "
-              f"{row['test_optimal_action_rate']:.3f} (held out), {row['features']} features "
+              f"{row['test_optimal_action_rate']:.3f} (held out; {unseen_text(row)}), {row['features']} features "
               f"(encoder fitted on {row['encoder_fit_states']} states), "
               f"fit {row['fit_seconds']:.1f} s", flush=True)
         if "test_optimal_action_rate_by_steps_to_goal" in row:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -22,11 +23,22 @@ def test_probe_scores_a_fixed_maze_near_perfect_and_random_targets_far_lower():
     by_steps = row["test_optimal_action_rate_by_steps_to_goal"]
     assert sum(b["states"] for b in by_steps.values()) == 200 and len(by_steps) >= 3
     assert all(b["rate"] > 0.8 for b in by_steps.values()), by_steps
+    assert row["test_states_unseen"] == 0 and row["test_optimal_action_rate_unseen"] is None  # all fitted
+    few = probe(maze, train_states=8, test_states=200, seed=0)
+    assert 0 < few["test_states_unseen"] <= 200 and 0.0 <= few["test_optimal_action_rate_unseen"] <= 1.0
     reach = load_config(ROOT / "torchrl_elm" / "recipes" / "target_reach_helm.yaml",
                         overrides=["env_kwargs.num_targets=null", "model_kwargs.hidden_sizes=[64]",
                                    "model_kwargs.num_features=256"])
     hard = probe(reach, train_states=600, test_states=200, seed=0)
     assert hard["test_optimal_action_rate"] < row["test_optimal_action_rate"] - 0.2
+
+
+def test_unseen_in_marks_the_frames_no_fitted_frame_matches_byte_for_byte():
+    unseen_in = load_recipe_script("probe_q_star").unseen_in
+    frames = np.zeros((3, 2, 2, 3), np.uint8)
+    frames[1, 0, 0, 0] = 1
+    frames[2, 1, 1, 2] = 255
+    assert unseen_in(frames, frames[[0, 2]]).tolist() == [False, True, False]
 
 
 def test_rate_by_steps_bins_states_by_their_distance_to_the_goal():
