@@ -68,7 +68,7 @@ def gate_odds(reports: list[Path], threshold: float | None = None, eval_episodes
     """
     if not reports:
         raise ValueError("no start_success reports given")
-    seeds = []
+    seeds, chances = [], []
     for path in reports:
         report = json.loads(Path(path).read_text())
         if "expected_success" not in report:
@@ -76,9 +76,10 @@ def gate_odds(reports: list[Path], threshold: float | None = None, eval_episodes
         gate_threshold = _gate(report, "threshold", threshold, str(path))
         episodes = _gate(report, "eval_episodes", eval_episodes, str(path))
         chance = gate_pass_probability(report["expected_success"], episodes, gate_threshold)
+        chances.append(chance)
         seeds.append({"report": str(path), "expected_success": report["expected_success"], "threshold": gate_threshold,
-                      "eval_episodes": episodes, "gate_pass_probability": round(chance, 4), "_chance": chance})
-    exactly = passing_count_distribution([s.pop("_chance") for s in seeds])
+                      "eval_episodes": episodes, "gate_pass_probability": round(chance, 4)})
+    exactly = passing_count_distribution(chances)
     n = len(seeds)
     return {"seeds": seeds,
             "expected_passing": round(sum(k * p for k, p in enumerate(exactly)), 3),
