@@ -40,6 +40,7 @@ from tensordict import TensorDict
 
 import envs  # noqa: F401  (registers the project's env ids)
 from envs.oracle import ShortestPathOracle
+from torchrl_elm.atomic_files import write_text_atomic
 from torchrl_elm.config import load_config
 from torchrl_elm.machine import machine_info
 from torchrl_elm.modules import LstsqHead
@@ -189,8 +190,8 @@ def main() -> None:
                   flush=True)
     extras = [*args.set, *([f"encoder_states={args.encoder_states}"] if args.encoder_states else [])]
     path = results_path(args.out, args.config, extras)
-    path.write_text(json.dumps({"config": cfg.to_dict(), "overrides": args.set, "machine": machine_info(),
-                                "rows": rows}, indent=2))
+    write_text_atomic(path, json.dumps({"config": cfg.to_dict(), "overrides": args.set, "machine": machine_info(),
+                                       "rows": rows}, indent=2))
     print(f"results: {path}")
 
 
