@@ -40,7 +40,7 @@ def _tasks() -> list[str]:
 def test_every_model_of_a_task_meets_one_protocol(task):
     """Same env settings, images, threshold and evaluation schedule for the ELM models and DQN (BENCHMARKS.md).
 
-    ``standardize``, ``blur_sigma`` and ``grayscale`` are left out: they shape what a model's
+    ``standardize``, ``blur_sigma``, ``grayscale`` and ``median_color_distance`` are left out: they shape what a model's
     features see of the same rendered frames, as a CNN's learnt filters do for DQN, and each side
     takes the one it learns best from (recipes/README.md, *Blurred frames* and *Full difficulty*).
     """

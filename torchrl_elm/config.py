@@ -58,6 +58,11 @@ class TrainConfig:
     """Pixel observations are resized to ``image_size`` × ``image_size``."""
     grayscale: bool = False
     """Convert pixel observations to one channel."""
+    median_color_distance: bool = False
+    """Replace every frame by one channel, each pixel's colour distance from the frame's median
+    colour (:class:`~torchrl_elm.transforms.MedianColorDistance`, before resizing): an object darker
+    or brighter than its background then looks the same to random features (object sorting:
+    recipes/README.md, *A silhouette for the global features*)."""
     blur_sigma: float | None = None
     """Blur pixel observations (after resizing) with a Gaussian of this many pixels
     (:class:`~torchrl_elm.transforms.GaussianBlur`); None: no blur. Random features of blurred

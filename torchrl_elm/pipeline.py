@@ -43,7 +43,7 @@ from torchrl_elm.env_wrappers import make_gym_env
 from torchrl_elm.models import MODELS
 from torchrl_elm.modules import FeatureModule, LstsqHead, QNetwork, Standardized
 from torchrl_elm.objectives import LstsqQLoss
-from torchrl_elm.transforms import GaussianBlur, Resize
+from torchrl_elm.transforms import GaussianBlur, MedianColorDistance, Resize
 
 
 @contextmanager
@@ -144,8 +144,9 @@ def observation_key(cfg: TrainConfig, env: EnvBase) -> str:
 def image_transforms(cfg: TrainConfig, key: NestedKey, frame_shape: tuple[int, ...]) -> list[Transform]:
     """The transforms that turn uint8 ``(H, W, C)`` frames into the encoder's input, in order.
 
-    ToTensorImage, GrayScale (``cfg.grayscale``), Resize (unless the frames already have
-    ``cfg.image_size``), GaussianBlur (``cfg.blur_sigma``): what :func:`make_env` applies, and
+    ToTensorImage, GrayScale (``cfg.grayscale``), MedianColorDistance (``cfg.median_color_distance``),
+    Resize (unless the frames already have ``cfg.image_size``), GaussianBlur (``cfg.blur_sigma``):
+    what :func:`make_env` applies, and
     what a script that renders frames itself applies to see what training sees.
 
     Example:
@@ -156,6 +157,8 @@ def image_transforms(cfg: TrainConfig, key: NestedKey, frame_shape: tuple[int, .
     transforms: list[Transform] = [ToTensorImage(in_keys=[key])]
     if cfg.grayscale:
         transforms.append(GrayScale(in_keys=[key]))
+    if cfg.median_color_distance:
+        transforms.append(MedianColorDistance(in_keys=[key]))
     if tuple(frame_shape[:2]) != (cfg.image_size, cfg.image_size):
         transforms.append(Resize(cfg.image_size, cfg.image_size, in_keys=[key]))
     if cfg.blur_sigma is not None:
@@ -180,6 +183,9 @@ def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1, evaluation: bool
     is_image = spec.dtype == torch.uint8 and len(spec.shape) == 3 and spec.shape[-1] in (1, 3, 4)
     if not is_image and cfg.blur_sigma is not None:
         raise ConfigError(f"blur_sigma={cfg.blur_sigma} blurs images, but {cfg.env!r}'s observation {key!r} is "
+                          f"{spec.dtype} of shape {tuple(spec.shape)}, not a uint8 (H, W, C) image")
+    if not is_image and cfg.median_color_distance:
+        raise ConfigError(f"median_color_distance=true maps images, but {cfg.env!r}'s observation {key!r} is "
                           f"{spec.dtype} of shape {tuple(spec.shape)}, not a uint8 (H, W, C) image")
     transforms = image_transforms(cfg, key, tuple(spec.shape)) if is_image else []
     if cfg.frame_stack > 1:

@@ -3,7 +3,9 @@
 TorchRL's own :class:`torchrl.envs.transforms.Resize` (like ``Crop`` and ``CenterCrop``) imports
 torchvision, which cannot be installed beside the CPU build of torch this project pins. The
 :class:`Resize` here is a drop-in replacement built on :func:`torch.nn.functional.interpolate`;
-:class:`GaussianBlur` low-pass filters frames (TorchRL has none; torchvision's needs torchvision).
+:class:`GaussianBlur` low-pass filters frames (TorchRL has none; torchvision's needs torchvision);
+:class:`MedianColorDistance` maps a frame to how far each pixel's colour is from the frame's
+median colour (one channel), so an object brighter or darker than its background looks the same.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from torchrl.data import Composite, TensorSpec
 from torchrl.data.tensor_specs import ContinuousBox
 from torchrl.envs.transforms import ObservationTransform
 
-__all__ = ["INTERPOLATION_MODES", "GaussianBlur", "Resize"]
+__all__ = ["INTERPOLATION_MODES", "GaussianBlur", "MedianColorDistance", "Resize"]
 
 InterpolationMode = Literal["nearest", "nearest-exact", "bilinear", "bicubic", "area"]
 
@@ -321,3 +323,85 @@ class GaussianBlur(_FrameTransform):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(sigma={self.sigma}, in_keys={self.in_keys}, out_keys={self.out_keys})"
+
+
+class MedianColorDistance(_FrameTransform):
+    """One channel per frame: each pixel's RMS colour distance from the frame's median colour.
+
+    ``out[0, y, x] = sqrt(mean_c (frame[c, y, x] - median_c)^2)`` with ``median_c`` the median
+    of channel ``c`` over the frame's pixels (the background's colour wherever the background
+    covers more than half the frame). Random features and H-ELM's autoencoders are odd or linear
+    in their input, so an object darker than the background answers them with the opposite sign
+    of a brighter one of the same shape; in the distance map both are the same bright silhouette,
+    and a background lit unevenly stays near 0 where it is near its median (object sorting:
+    recipes/README.md, *A silhouette for the global features*). The RMS over channels keeps the
+    input's range (``[0, 1]`` or ``[0, 255]``), so bounded specs keep their bounds; integer frames
+    are computed in floating point, rounded and cast back.
+
+    Args:
+        in_keys (sequence of NestedKey, optional): entries to map. Defaults to ``["pixels"]``.
+        out_keys (sequence of NestedKey, optional): entries to write. Defaults to ``in_keys``.
+
+    Raises:
+        ValueError: at call time, if an image has fewer than 3 dims.
+
+    Examples:
+        >>> import torch
+        >>> from tensordict import TensorDict
+        >>> from torchrl_elm.transforms import MedianColorDistance
+        >>> frame = torch.full((3, 4, 4), 0.5)
+        >>> frame[:, 1, 1] = torch.tensor([0.1, 0.5, 0.5])  # a darker red channel
+        >>> frame[:, 2, 2] = torch.tensor([0.9, 0.5, 0.5])  # a brighter one
+        >>> out = MedianColorDistance()(TensorDict({"pixels": frame}))["pixels"]
+        >>> out.shape, round(float(out[0, 1, 1]), 4), round(float(out[0, 2, 2]), 4), float(out[0, 0, 0])
+        (torch.Size([1, 4, 4]), 0.2309, 0.2309, 0.0)
+    """
+
+    def __init__(
+        self,
+        in_keys: Sequence[NestedKey] | None = None,
+        out_keys: Sequence[NestedKey] | None = None,
+    ) -> None:
+        if in_keys is None:
+            in_keys = ["pixels"]
+        if out_keys is None:
+            out_keys = copy(in_keys)
+        super().__init__(in_keys=in_keys, out_keys=out_keys)
+
+    @staticmethod
+    def _distance(x: torch.Tensor) -> torch.Tensor:
+        median = x.flatten(2).median(dim=2).values[..., None, None]
+        return (x - median).pow(2).mean(dim=1, keepdim=True).sqrt()
+
+    def _apply_transform(self, observation: torch.Tensor) -> torch.Tensor:
+        self._require_frames(observation)
+        return self._map_frames(observation, self._distance, "measure colour distances in")
+
+    def _transform_leaf_spec(self, spec: TensorSpec) -> TensorSpec:
+        if len(spec.shape) < 3:
+            raise ValueError(
+                f"MedianColorDistance expects an image spec of shape (..., C, H, W) with at least 3 dims, "
+                f"got shape {tuple(spec.shape)}."
+            )
+        shape = torch.Size((*spec.shape[:-3], 1, *spec.shape[-2:]))
+        space = spec.space
+        if isinstance(space, ContinuousBox):
+            # a distance is at least 0 and, as an RMS of differences within [low, high], at most high - low
+            low, high = space.low.min(), space.high.max()
+            space.low = space.low.new_zeros(shape)
+            space.high = (high - low).expand(shape).clone()
+        spec.shape = shape
+        return spec
+
+    def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
+        """Every ``out_key`` entry becomes a one-channel image of the same size, bounded by ``[0, high - low]``."""
+        if not isinstance(observation_spec, Composite):
+            return self._transform_leaf_spec(observation_spec)
+        keys = observation_spec.keys(True, True)
+        for in_key, out_key in zip(self.in_keys, self.out_keys, strict=True):
+            if in_key in keys:
+                observation_spec[out_key] = self._transform_leaf_spec(observation_spec[in_key].clone())
+        return observation_spec
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(in_keys={self.in_keys}, out_keys={self.out_keys})"
