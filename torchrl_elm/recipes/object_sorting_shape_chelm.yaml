@@ -10,4 +10,5 @@ model_kwargs:
   trunk: trunks/digits_c16-32_32px.pt  # shipped beside the recipes (recipes/pretrain_trunk.py built it)
   helm: {hidden_sizes: [512], num_features: 4096, scale_s: 10.0}
 grayscale: false  # the trunk was pre-trained on RGB images
+median_color_distance: false  # RGB, not the LRF recipe's colour distances
 standardize: false  # the trunk expects [0, 1] pixels

@@ -1,12 +1,15 @@
 # DQN baseline of tier "default" object sorting (by shape): the settings of object_sorting_dqn
 # (that task's sweep pick) on the same env settings and protocol as object_sorting_shape_lrf, on
-# RGB frames: on the LRF recipe's grayscale ones it held out 8.90 +- 0.15 (5 seeds), on RGB 9.7-10.0
-# in as many frames (seeds 0-4, 2026-12-21; recipes/README.md, Full difficulty). Each model takes
-# the frames it learns best from, as LRF-ELM takes grayscale. Not swept otherwise.
+# the LRF recipe's frames since 2026-12-24 (each frame's colour distance from its median colour,
+# median_color_distance): seeds 0 and 1 reached the threshold at 10,000 and 14,000 frames and held
+# out 10.0 and 10.0, where on RGB frames they took 26,000 and 24,000 (held out 9.3-10.0 over 5
+# seeds) and on grayscale ones held out 8.90 +- 0.15 (recipes/README.md, A silhouette for the
+# global features). Each model takes the frames it learns best from. Not swept otherwise.
 env: torchrl_elm/ObjectSorting-v0
 env_kwargs: {}  # the env's defaults: sort_by shape, 4 classes
 image_size: 32
 grayscale: false
+median_color_distance: true
 model: dqn
 model_kwargs: {channels: [32, 64], kernel_sizes: [5, 3], strides: [2, 2], hidden: [256]}
 double_dqn: true

@@ -1,11 +1,15 @@
 # Tier "default": the env's own settings, sorting 4 classes by SHAPE (colour, rotation, size and
-# lighting are nuisances). LRF-ELM on grayscale frames (colour only hides the shape) with 32 maps:
+# lighting are nuisances). LRF-ELM with 32 maps on each frame's colour distance from its median
+# colour (median_color_distance: one channel where the object is bright whatever its colour):
 # probe_q_star.py put the optimal-action rate of held-out states at 52% (16 maps, RGB), 81%
-# (16 maps, gray) and 86% (32 maps, gray) with 20,000 states; the threshold needs ~90%.
+# (16 maps, gray), 86% (32 maps, gray) and 96.6% (32 maps, the distance map) with 20,000 states;
+# the threshold needs ~90%. On grayscale frames (until 2026-12-24) 5/5 seeds held out 8.22 +- 0.45
+# (recipes/README.md, A silhouette for the global features).
 env: torchrl_elm/ObjectSorting-v0
 env_kwargs: {}  # the env's defaults: sort_by shape, 4 classes
 image_size: 32
-grayscale: true
+grayscale: false
+median_color_distance: true
 model: lrf
 model_kwargs: {num_maps: 32, filter_size: 5, pool_size: 3, pool_stride: 3}
 ridge: 0.001
