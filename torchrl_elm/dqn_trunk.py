@@ -26,7 +26,7 @@ def dqn_trunk(run: str | os.PathLike, *, in_shape: Sequence[int]) -> ConvTrunk:
         FileNotFoundError: when ``run`` holds no checkpoint.
         CheckpointError: when its checkpoint cannot be read.
         ValueError: when the run is not a DQN on images, or observed images of another shape
-            (a different ``image_size``, ``grayscale`` or ``frame_stack``).
+            (a different ``image_size``, ``grayscale``, ``median_color_distance`` or ``frame_stack``).
     """
     from torchrl_elm.agent_io import load_agent  # the pipeline imports the model registry
 
@@ -39,5 +39,5 @@ def dqn_trunk(run: str | os.PathLike, *, in_shape: Sequence[int]) -> ConvTrunk:
         raise ValueError(f"{where} is a DQN on vector observations {network.in_shape}: it has no conv trunk")
     if tuple(network.in_shape) != tuple(in_shape):
         raise ValueError(f"{where} observed images of shape {network.in_shape}, this run {tuple(in_shape)}: "
-                         "use the same image_size, grayscale and frame_stack")
+                         "use the same image_size, grayscale, median_color_distance and frame_stack")
     return network.trunk
