@@ -77,8 +77,9 @@ def _raw_and_greedy(agent: Agent, base: GymEnv, seeds: list[int], key: str):
 
 
 @pytest.mark.parametrize("setting, key", [({"env": "CartPole-v1"}, "observation"), (MAZE, "pixels"),
-                                          ({**MAZE, "blur_sigma": 2.0}, "pixels")],
-                         ids=["cartpole", "pixel-maze", "blurred-pixel-maze"])
+                                          ({**MAZE, "blur_sigma": 2.0}, "pixels"),
+                                          ({**MAZE, "median_color_distance": True}, "pixels")],
+                         ids=["cartpole", "pixel-maze", "blurred-pixel-maze", "colour-distance-maze"])
 def test_predict_on_raw_observations_is_the_pipelines_greedy_action(tmp_path, setting, key):
     agent = Agent(out=str(tmp_path / "run"), **{**ELM, **TINY, **setting}).learn()
     base = GymEnv(agent.config.env, **agent.config.env_kwargs)

@@ -146,8 +146,8 @@ def image_transforms(cfg: TrainConfig, key: NestedKey, frame_shape: tuple[int, .
 
     ToTensorImage, GrayScale (``cfg.grayscale``), MedianColorDistance (``cfg.median_color_distance``),
     Resize (unless the frames already have ``cfg.image_size``), GaussianBlur (``cfg.blur_sigma``):
-    what :func:`make_env` applies, and
-    what a script that renders frames itself applies to see what training sees.
+    what :func:`make_env` applies, and what a script that renders frames itself applies to see what
+    training sees.
 
     Example:
         >>> from torchrl_elm.config import load_config
