@@ -50,7 +50,49 @@ def _positive_size(value: object, name: str) -> int:
 
 
 class _FrameTransform(ObservationTransform):
-    """An observation transform of ``(..., C, H, W)`` frames, the first frame of every episode too."""
+    """An observation transform of ``(..., C, H, W)`` frames, the first frame of every episode too.
+
+    ``in_keys`` default to ``["pixels"]`` and ``out_keys`` to ``in_keys``. A subclass whose output
+    spec differs from its input's defines :meth:`_transform_leaf_spec` for one image spec.
+    """
+
+    def __init__(
+        self,
+        in_keys: Sequence[NestedKey] | None = None,
+        out_keys: Sequence[NestedKey] | None = None,
+    ) -> None:
+        if in_keys is None:
+            in_keys = ["pixels"]
+        if out_keys is None:
+            out_keys = copy(in_keys)
+        super().__init__(in_keys=in_keys, out_keys=out_keys)
+
+    def _require_spec_frames(self, spec: TensorSpec) -> None:
+        if len(spec.shape) < 3:
+            raise ValueError(
+                f"{type(self).__name__} expects an image spec of shape (..., C, H, W) with at least 3 dims, "
+                f"got shape {tuple(spec.shape)}."
+            )
+
+    def _transform_leaf_spec(self, spec: TensorSpec) -> TensorSpec:
+        return spec
+
+    def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
+        """Every ``out_key`` entry holds its ``in_key`` image spec as this transform changes it.
+
+        Args:
+            observation_spec (TensorSpec): the env's observation spec, usually a ``Composite``.
+
+        Returns:
+            The spec, with every ``out_key`` entry holding the transformed image spec.
+        """
+        if not isinstance(observation_spec, Composite):
+            return self._transform_leaf_spec(observation_spec)
+        keys = observation_spec.keys(True, True)
+        for in_key, out_key in zip(self.in_keys, self.out_keys, strict=True):
+            if in_key in keys:
+                observation_spec[out_key] = self._transform_leaf_spec(observation_spec[in_key].clone())
+        return observation_spec
 
     def _require_frames(self, observation: torch.Tensor) -> None:
         if observation.ndim < 3:
@@ -172,10 +214,6 @@ class Resize(_FrameTransform):
                 f"Resize: unknown interpolation {interpolation!r}; expected one of "
                 f"{INTERPOLATION_MODES}."
             )
-        if in_keys is None:
-            in_keys = ["pixels"]
-        if out_keys is None:
-            out_keys = copy(in_keys)
         super().__init__(in_keys=in_keys, out_keys=out_keys)
         self.w = w
         self.h = h
@@ -206,11 +244,8 @@ class Resize(_FrameTransform):
         return self._apply_transform(bound)
 
     def _transform_leaf_spec(self, spec: TensorSpec) -> TensorSpec:
-        if len(spec.shape) < 3:
-            raise ValueError(
-                f"Resize expects an image spec of shape (..., C, H, W) with at least 3 dims, "
-                f"got shape {tuple(spec.shape)}."
-            )
+        """The image spec with shape ``(..., C, w, h)``, dtype and bounds kept."""
+        self._require_spec_frames(spec)
         shape = torch.Size((*spec.shape[:-2], *self.size))
         space = spec.space
         if isinstance(space, ContinuousBox):
@@ -218,25 +253,6 @@ class Resize(_FrameTransform):
             space.high = self._resize_bound(space.high, shape)
         spec.shape = shape
         return spec
-
-    def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
-        """Updates the image entries' shapes to ``(..., C, w, h)``, keeping dtypes and bounds.
-
-        Args:
-            observation_spec (TensorSpec): the env's observation spec, usually a ``Composite``.
-
-        Returns:
-            The spec, with every ``out_key`` entry holding the resized image spec.
-        """
-        if not isinstance(observation_spec, Composite):
-            return self._transform_leaf_spec(observation_spec)
-        keys = observation_spec.keys(True, True)
-        for in_key, out_key in zip(self.in_keys, self.out_keys, strict=True):
-            if in_key in keys:
-                observation_spec[out_key] = self._transform_leaf_spec(
-                    observation_spec[in_key].clone()
-                )
-        return observation_spec
 
     def __repr__(self) -> str:
         return (
@@ -298,10 +314,6 @@ class GaussianBlur(_FrameTransform):
     ) -> None:
         if isinstance(sigma, bool) or not isinstance(sigma, (int, float)) or not math.isfinite(sigma) or sigma <= 0:
             raise ValueError(f"GaussianBlur: sigma must be a positive finite number of pixels, got {sigma!r}.")
-        if in_keys is None:
-            in_keys = ["pixels"]
-        if out_keys is None:
-            out_keys = copy(in_keys)
         super().__init__(in_keys=in_keys, out_keys=out_keys)
         self.sigma = float(sigma)
         self.register_buffer("kernel", gaussian_kernel(self.sigma), persistent=False)
@@ -316,10 +328,6 @@ class GaussianBlur(_FrameTransform):
     def _apply_transform(self, observation: torch.Tensor) -> torch.Tensor:
         self._require_frames(observation)
         return self._map_frames(observation, self._blur, "blur")
-
-    def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
-        """The spec as it is: a blurred image has the input's shape, dtype and range."""
-        return observation_spec
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(sigma={self.sigma}, in_keys={self.in_keys}, out_keys={self.out_keys})"
@@ -357,17 +365,6 @@ class MedianColorDistance(_FrameTransform):
         (torch.Size([1, 4, 4]), 0.2309, 0.2309, 0.0)
     """
 
-    def __init__(
-        self,
-        in_keys: Sequence[NestedKey] | None = None,
-        out_keys: Sequence[NestedKey] | None = None,
-    ) -> None:
-        if in_keys is None:
-            in_keys = ["pixels"]
-        if out_keys is None:
-            out_keys = copy(in_keys)
-        super().__init__(in_keys=in_keys, out_keys=out_keys)
-
     @staticmethod
     def _distance(x: torch.Tensor) -> torch.Tensor:
         median = x.flatten(2).median(dim=2).values[..., None, None]
@@ -378,11 +375,8 @@ class MedianColorDistance(_FrameTransform):
         return self._map_frames(observation, self._distance, "measure colour distances in")
 
     def _transform_leaf_spec(self, spec: TensorSpec) -> TensorSpec:
-        if len(spec.shape) < 3:
-            raise ValueError(
-                f"MedianColorDistance expects an image spec of shape (..., C, H, W) with at least 3 dims, "
-                f"got shape {tuple(spec.shape)}."
-            )
+        """A one-channel image spec of the same size, bounded by ``[0, high - low]``."""
+        self._require_spec_frames(spec)
         shape = torch.Size((*spec.shape[:-3], 1, *spec.shape[-2:]))
         space = spec.space
         if isinstance(space, ContinuousBox):
@@ -392,16 +386,6 @@ class MedianColorDistance(_FrameTransform):
             space.high = (high - low).expand(shape).clone()
         spec.shape = shape
         return spec
-
-    def transform_observation_spec(self, observation_spec: TensorSpec) -> TensorSpec:
-        """Every ``out_key`` entry becomes a one-channel image of the same size, bounded by ``[0, high - low]``."""
-        if not isinstance(observation_spec, Composite):
-            return self._transform_leaf_spec(observation_spec)
-        keys = observation_spec.keys(True, True)
-        for in_key, out_key in zip(self.in_keys, self.out_keys, strict=True):
-            if in_key in keys:
-                observation_spec[out_key] = self._transform_leaf_spec(observation_spec[in_key].clone())
-        return observation_spec
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(in_keys={self.in_keys}, out_keys={self.out_keys})"
