@@ -181,12 +181,12 @@ def make_env(cfg: TrainConfig, *, seed: int, num_envs: int = 1, evaluation: bool
     key = observation_key(cfg, base)
     spec = base.observation_spec_unbatched[key]
     is_image = spec.dtype == torch.uint8 and len(spec.shape) == 3 and spec.shape[-1] in (1, 3, 4)
-    if not is_image and cfg.blur_sigma is not None:
-        raise ConfigError(f"blur_sigma={cfg.blur_sigma} blurs images, but {cfg.env!r}'s observation {key!r} is "
-                          f"{spec.dtype} of shape {tuple(spec.shape)}, not a uint8 (H, W, C) image")
-    if not is_image and cfg.median_color_distance:
-        raise ConfigError(f"median_color_distance=true maps images, but {cfg.env!r}'s observation {key!r} is "
-                          f"{spec.dtype} of shape {tuple(spec.shape)}, not a uint8 (H, W, C) image")
+    image_only = {f"blur_sigma={cfg.blur_sigma} blurs": cfg.blur_sigma is not None,
+                  "median_color_distance=true maps": cfg.median_color_distance}
+    for setting, is_set in image_only.items():
+        if is_set and not is_image:
+            raise ConfigError(f"{setting} images, but {cfg.env!r}'s observation {key!r} is "
+                              f"{spec.dtype} of shape {tuple(spec.shape)}, not a uint8 (H, W, C) image")
     transforms = image_transforms(cfg, key, tuple(spec.shape)) if is_image else []
     if cfg.frame_stack > 1:
         transforms.append(CatFrames(N=cfg.frame_stack, dim=-3 if is_image else -1, in_keys=[key]))
