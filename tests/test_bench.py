@@ -401,11 +401,26 @@ def test_the_headline_picks_the_fastest_elm_and_judges_the_claim():
     assert maze[8] == "40× / 10×" and maze[10] == "yes (40×)"
     sorting = [c.strip() for c in lines[3].split("|")[1:-1]]
     assert sorting[10] == "no: 1.5×"
-    worse = [_run("maze_lrf", 0, solve_s=1.0, solve_f=500, success=0.5), _run("maze_dqn", 0, solve_s=90.0, solve_f=9000)]
-    assert headline_lines([_results(worse)])[2].endswith("| no: final success 0.50 vs DQN's 1.00 |")
+    worse = [_run("maze_lrf", 0, solve_s=1.0, solve_f=500, ret=0.5, success=0.5),
+             _run("maze_dqn", 0, solve_s=90.0, solve_f=9000)]
+    assert headline_lines([_results(worse)])[2].endswith("| no: final return 0.50 vs DQN's 1.00 |")
     slower_but_as_good = [*worse, _run("maze_helm", 0, solve_s=3.0, solve_f=900)]
     line = [c.strip() for c in headline_lines([_results(slower_but_as_good)])[2].split("|")[1:-1]]
     assert line[1] == "helm" and line[10] == "yes (30×)"  # the fastest ELM at DQN's quality
+
+
+def test_the_headline_judges_quality_on_the_return_the_threshold_is_on():
+    def sorting(recipe, ret, success, solve_s):
+        run = _run(recipe, 0, solve_s=solve_s, solve_f=500, ret=ret, success=success)
+        run["summary"]["threshold"] = 8.0
+        return run
+
+    # every object sorted in 60% of the episodes against 100%, a return 0.1 below: within 2% of 8
+    close = [sorting("sorting_lrf", 9.9, 0.6, 1.0), sorting("sorting_dqn", 10.0, 1.0, 20.0)]
+    line = [c.strip() for c in headline_lines([_results(close)])[2].split("|")[1:-1]]
+    assert line[9] == "9.90 / 10.00" and line[10] == "yes (20×)"
+    far = [sorting("sorting_lrf", 9.0, 0.6, 1.0), sorting("sorting_dqn", 10.0, 1.0, 20.0)]
+    assert headline_lines([_results(far)])[2].endswith("| no: final return 9.00 vs DQN's 10.00 |")
 
 
 def test_the_headline_block_replaces_only_its_markers():

@@ -1,9 +1,9 @@
 """The README's headline: per task, the best ELM model against DQN, from one or more ``results.json``.
 
 The best ELM model of a task is its fastest (median seconds to threshold) among the non-DQN
-rows that solved at least half their seeds and whose held-out final success (or, for tasks
-without one, return) is not more than 2 points (0.02 / 2% of the threshold) below DQN's — the
-fastest of those rows regardless of quality when none is that good. The claim is met on a task
+rows that solved at least half their seeds and whose held-out final return — the measure the
+threshold is on; the success rate where the reward is 1 on success — is not more than 2% of the
+threshold below DQN's — the fastest of those rows regardless of quality when none is that good. The claim is met on a task
 when that model reaches the threshold ≥ 10× faster than DQN in wall-clock seconds at that quality.
 
 Examples:
@@ -42,13 +42,13 @@ def _quality_gap(row: dict[str, Any], dqn: dict[str, Any] | None, threshold: flo
     mine, theirs = _final(row), _final(dqn) if dqn else None
     if not (mine and theirs):
         return None
-    tolerance = 0.02 if mine[0] == "success" else 0.02 * abs(threshold or 1.0)
+    tolerance = 0.02 * abs(threshold or 1.0)
     return f"final {mine[0]} {mine[1]:.2f} vs DQN's {theirs[1]:.2f}" if mine[1] < theirs[1] - tolerance else None
 
 
 def _final(row: dict[str, Any]) -> tuple[str, float] | None:
-    if row.get("success") is not None:
-        return "success", row["success"][0]
+    """The held-out final return, what the threshold judges (sorting's and rock-paper-scissors'
+    success is every object sorted, every round won: stricter than the return they are solved on)."""
     return ("return", row["return"][0]) if row.get("return") is not None else None
 
 
