@@ -20,10 +20,10 @@ def summary(eval_return: float, solve_frames: int | None, threshold: float = 0.9
 
 def test_a_finished_run_is_read_back_on_resume_and_passes_only_at_the_threshold(tmp_path):
     for seed, (ret, frames) in enumerate([(1.0, 14000), (0.85, None)]):
-        run_dir = tmp_path / "torchrl_elm_TargetReach-v0_lrf" / f"s{seed}"
+        run_dir = tmp_path / "torchrl_elm_Maze-v0_chelm" / f"s{seed}"
         run_dir.mkdir(parents=True)
         (run_dir / "summary.json").write_text(json.dumps(summary(ret, frames)))
-    runs = [script.run_pair("torchrl_elm/TargetReach-v0", "lrf", seed, tmp_path, resume=True) for seed in (0, 1)]
+    runs = [script.run_pair("torchrl_elm/Maze-v0", "chelm", seed, tmp_path, resume=True) for seed in (0, 1)]
     assert [r["passed"] for r in runs] == [True, False]
     assert runs[0]["recipe"] is None and runs[0]["solve_frames"] == 14000
 

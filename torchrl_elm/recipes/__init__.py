@@ -21,8 +21,10 @@ Examples:
     'maze_helm.yaml'
     >>> default_recipe("torchrl_elm/Maze-v0", "helm")
     'maze_helm'
-    >>> default_recipe("torchrl_elm/TargetReach-v0", "lrf") is None  # its recipe fixes 4 targets
+    >>> default_recipe("torchrl_elm/Maze-v0", "chelm") is None  # the bare defaults learn it
     True
+    >>> default_recipe("torchrl_elm/TargetReach-v0", "lrf")  # any target; target_reach_lrf fixes 4
+    'target_reach_any_lrf'
     >>> default_recipe("torchrl_elm/TargetReach-v0", "kpelm")  # any target, the env's default
     'target_reach_any_kpelm'
     >>> default_recipe("torchrl_elm/ObjectSorting-v0", "lrf")  # by shape, the env's default
@@ -145,7 +147,7 @@ def env_default_recipes(env: str) -> list[str]:
     Example:
         >>> env_default_recipes("torchrl_elm/TargetReach-v0")  # doctest: +NORMALIZE_WHITESPACE
         ['target_reach_any_chelm', 'target_reach_any_dqn', 'target_reach_any_elm',
-         'target_reach_any_helm', 'target_reach_any_kpelm']
+         'target_reach_any_helm', 'target_reach_any_kpelm', 'target_reach_any_lrf']
     """
     return [r.name for r in _scored_at_env_defaults(env)]
 
