@@ -141,6 +141,7 @@ def test_a_recipe_scored_at_the_env_defaults_is_tier_default_whatever_it_trains_
     assert default_recipe("torchrl_elm/SlidePuzzle-v0", "helm") == "slide_puzzle_depth10_helm"
     assert default_recipe("torchrl_elm/SlidePuzzle-v0", "dqn") == "slide_puzzle_depth10_dqn"
     assert default_recipe("torchrl_elm/SlidePuzzle-v0", "elm") == "slide_puzzle_depth10_elm"  # helm's, one layer
+    assert default_recipe("torchrl_elm/SlidePuzzle-v0", "lrf") == "slide_puzzle_depth10_lrf"  # the elm's protocol
     elm_cfg, dqn_cfg = load_config(recipe_path(helm.name)), load_config(recipe_path(dqn.name))
     assert {k: getattr(elm_cfg, k) for k in PROTOCOL} == {k: getattr(dqn_cfg, k) for k in PROTOCOL}
     assert not next(r for r in recipes() if r.name == "slide_puzzle_helm").is_default  # depth 6, scored so
