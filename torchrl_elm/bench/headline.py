@@ -38,18 +38,18 @@ def best_elm(task_rows: list[dict[str, Any]], *, threshold: float | None) -> dic
 
 
 def _quality_gap(row: dict[str, Any], dqn: dict[str, Any] | None, threshold: float | None) -> str | None:
-    """Why ``row``'s held-out final figure is more than 2 points below DQN's, or None."""
+    """Why ``row``'s held-out final return is more than 2% of the threshold below DQN's, or None."""
     mine, theirs = _final(row), _final(dqn) if dqn else None
-    if not (mine and theirs):
+    if mine is None or theirs is None:
         return None
     tolerance = 0.02 * abs(threshold or 1.0)
-    return f"final {mine[0]} {mine[1]:.2f} vs DQN's {theirs[1]:.2f}" if mine[1] < theirs[1] - tolerance else None
+    return f"final return {mine:.2f} vs DQN's {theirs:.2f}" if mine < theirs - tolerance else None
 
 
-def _final(row: dict[str, Any]) -> tuple[str, float] | None:
+def _final(row: dict[str, Any]) -> float | None:
     """The held-out final return, what the threshold judges (sorting's and rock-paper-scissors'
     success is every object sorted, every round won: stricter than the return they are solved on)."""
-    return ("return", row["return"][0]) if row.get("return") is not None else None
+    return row["return"][0] if row.get("return") is not None else None
 
 
 def verdict(elm: dict[str, Any] | None, dqn: dict[str, Any] | None, *, threshold: float | None) -> str:
@@ -96,7 +96,7 @@ def _line(task: str, elm: dict[str, Any] | None, dqn: dict[str, Any] | None, thr
     if elm is not None and dqn is not None:
         speed = f"{format_speedup(speedup(elm, dqn, 'seconds'))} / {format_speedup(speedup(elm, dqn, 'frames'))}"
     finals = [_final(r) if r else None for r in (elm, dqn)]
-    final = " / ".join(f"{f[1]:.2f}" if f else "–" for f in finals)
+    final = " / ".join("–" if f is None else f"{f:.2f}" for f in finals)
     return (f"| {task} | {elm['model'] if elm else '–'} | {solved(elm)} | {median(elm, 'solve_seconds', '.1f')} "
             f"| {median(elm, 'solve_frames', '.0f')} | {solved(dqn)} | {median(dqn, 'solve_seconds', '.1f')} "
             f"| {median(dqn, 'solve_frames', '.0f')} | {speed} | {final} | {verdict(elm, dqn, threshold=threshold)} |")
