@@ -3,8 +3,8 @@
 # colour (median_color_distance: one channel where the object is bright whatever its colour):
 # probe_q_star.py put the optimal-action rate of held-out states at 52% (16 maps, RGB), 81%
 # (16 maps, gray), 86% (32 maps, gray) and 96.6% (32 maps, the distance map, pooling 3) with
-# 20,000 states; the threshold needs ~90%. Pooling windows of 9 (stride 3, since 2026-12-25) see
-# a shape's parts together: 98.1% with 20,000 states, and 93.1% against 87.0% with 5,000, the
+# 20,000 states; the threshold needs ~90%. Pooling windows of 9 (stride 3, since 2026-12-25) span
+# most of the object: 98.1% with 20,000 states, and 93.1% against 87.0% with 5,000, the
 # frames a run has when it stops (pooling 5, 7, 11, 13: 89.8%, 91.4%, 93.3%, 92.3%; 64 maps no
 # better). On grayscale frames (until 2026-12-24) 5/5 seeds held out 8.22 +- 0.45 (recipes/README.md,
 # A silhouette for the global features).
