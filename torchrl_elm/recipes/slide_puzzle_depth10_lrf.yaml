@@ -4,8 +4,8 @@
 # Defaults without a config), where the bare line (no curriculum) held out 0.1; on the uniform
 # curriculum, which the task's one protocol rules out, 0.67 (0.61). Its features fit the exact Q*
 # of the scored boards with 100% optimal actions (recipes/probe_q_star.py); fitted Q-iteration with
-# them stalls at 0.15-0.8 whatever was tried: 32 or 40 maps, ridge 1e-4 or 2e-2, 15x15 filters,
-# pooling windows of 9.
+# them stalls at 0.15-0.8 whatever was tried: 32 or 40 maps, ridge 1e-4, 2e-2 or 0.1, 15x15 filters,
+# pooling windows of 9 or 27.
 extends: slide_puzzle_depth10_elm
 model: lrf
 model_kwargs: {num_maps: 64, filter_size: 5, pool_size: 3, pool_stride: 3}
