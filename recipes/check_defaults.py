@@ -9,7 +9,8 @@ Each run is the line a new user types — ``python -m torchrl_elm train --env E 
 --out DIR`` plus ``--set progress=false --set threads=1`` — so a pair with a shipped recipe trains
 that recipe (the CLI says so on stderr) and any other pair the bare ``TrainConfig`` defaults. A
 run passes when its held-out final evaluation reaches the env's threshold. ``--jobs`` runs go at
-once, one core each. Writes ``OUT/results.json`` (every run) and ``OUT/results.md`` (a Markdown
+once, one core each. Writes ``OUT/results.json`` (every run, with its periodic evaluations as
+``curve``: frames, training seconds, return and success) and ``OUT/results.md`` (a Markdown
 table: seeds passed, held-out return, frames and seconds to threshold, what was trained), and
 prints the table.
 
@@ -34,6 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # this checkout's torchrl_elm when run as a script
 
 from torchrl_elm.atomic_files import write_text_atomic  # noqa: E402
+from torchrl_elm.bench.curves import curve_record  # noqa: E402
 from torchrl_elm.bench.plan import parse_seeds  # noqa: E402
 from torchrl_elm.bench.processes import run_measured  # noqa: E402
 from torchrl_elm.machine import machine_info  # noqa: E402
@@ -47,8 +49,9 @@ DEFAULT_PAIRS = [f"torchrl_elm/{env}:{model}" for env in THESIS_ENVS for model i
 
 def run_pair(env: str, model: str, seed: int, out: Path, resume: bool,
              rescore_episodes: int | None = None) -> dict[str, Any]:
-    """One ``train --env --model`` run (or its finished folder with ``resume``); its summary's figures,
-    and with ``rescore_episodes`` its held-out return on that many episodes (:func:`rescore`)."""
+    """One ``train --env --model`` run (or its finished folder with ``resume``); its summary's figures
+    and periodic evaluations (``curve``, None without evaluation logs), and with ``rescore_episodes``
+    its held-out return on that many episodes (:func:`rescore`)."""
     run_dir = out / f"{env.replace('/', '_')}_{model}" / f"s{seed}"
     summary_file = run_dir / "summary.json"
     resumed = resume and summary_file.is_file()
@@ -62,7 +65,7 @@ def run_pair(env: str, model: str, seed: int, out: Path, resume: bool,
     passed = s["threshold"] is not None and s["eval_return_mean"] >= s["threshold"]
     row = {"env": env, "model": model, "seed": seed, "recipe": default_recipe(env, model), "passed": passed,
            **{k: s[k] for k in ("eval_return_mean", "eval_success_rate", "threshold", "solve_frames",
-                                "solve_seconds", "frames", "train_seconds")}}
+                                "solve_seconds", "frames", "train_seconds")}, "curve": curve_record(run_dir)}
     if rescore_episodes:
         scored = rescore(run_dir, rescore_episodes, reuse=resumed)
         row.update(rescore_episodes=rescore_episodes, rescore_return_mean=scored["return_mean"],

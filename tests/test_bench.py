@@ -43,7 +43,7 @@ RECIPES = {
                 "model_kwargs: {num_features: 32}\n",
 }
 RUN_KEYS = {"recipe", "task", "model", "seed", "out", "status", "exit_code", "continued", "reused", "wall_seconds",
-            "peak_rss_mb", "summary", "probe"}
+            "peak_rss_mb", "summary", "curve", "probe"}
 PROBE_KEYS = {"latency_ms_median", "latency_ms_p99", "latency_calls", "q_rmse", "optimal_action_rate",
               "oracle_states", "oracle_seed"}
 
@@ -87,6 +87,9 @@ def test_bench_writes_every_run_with_summary_probe_wall_and_rss(bench):
         assert 0 < run["summary"]["train_seconds"] < run["wall_seconds"]
         assert 50 < run["peak_rss_mb"] < 4000  # a python + torch process, in MiB
         assert yaml.safe_load((Path(run["out"]) / "config.yaml").read_text())["threads"] == 1
+        curve = run["curve"]  # the periodic evaluations, every 100 of the 400 frames
+        assert curve["frames"] == [100.0, 200.0, 300.0, 400.0] and len(curve["seconds"]) == 4
+        assert curve["seconds"] == sorted(curve["seconds"]) and len(curve["metrics"]["return_mean"]) == 4
         probe = run["probe"]
         assert set(probe) == PROBE_KEYS and probe["latency_calls"] == 200
         assert 0 < probe["latency_ms_median"] <= probe["latency_ms_p99"]
@@ -115,15 +118,47 @@ def test_results_md_has_a_row_per_task_and_model_and_the_png(bench):
 
 def test_render_rewrites_md_and_png_from_results_json_alone(bench, tmp_path, capsys):
     out, _ = bench
-    copy = tmp_path / "copy"
-    shutil.copytree(out, copy)
-    before = (copy / "results.md").read_text()
-    (copy / "results.md").unlink()
-    (copy / "curves.png").unlink()
+    copy = tmp_path / "copy"  # results.json without the run folders (deleted to save space)
+    copy.mkdir()
+    shutil.copy(out / "results.json", copy)
+    before = (out / "results.md").read_text()
     assert main(["bench", "--render", str(copy)]) == 0
     assert (copy / "results.md").read_text() == before
     assert (copy / "curves.png").read_bytes().startswith(PNG_MAGIC)
     assert capsys.readouterr().out.split() == [str(copy / "results.md"), str(copy / "curves.png")]
+
+
+def test_render_of_records_without_curves_reads_their_folders_or_keeps_the_figure(bench, tmp_path, capsys, caplog):
+    out, _ = bench
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    results = json.loads((copy / "results.json").read_text())
+    for run in results["runs"]:  # as a results.json written before the curves were kept
+        del run["curve"]
+        run["out"] = str(copy / Path(run["out"]).relative_to(out))
+    (copy / "results.json").write_text(json.dumps(results))
+    (copy / "curves.png").unlink()
+    later = copy / "runs" / "cartpole_elm" / "s0" / "summary.json"  # a later run trained into this folder
+    kept = later.read_text()
+    later.write_text(json.dumps(json.loads(kept) | {"train_seconds": 1.0}))
+    assert main(["bench", "--render", str(copy)]) == 0
+    assert [r.get("curve") for r in json.loads((copy / "results.json").read_text())["runs"]][0] is None
+    assert "holds another run than its record's" in caplog.text
+    later.write_text(kept)
+    assert main(["bench", "--render", str(copy)]) == 0
+    assert (copy / "curves.png").read_bytes().startswith(PNG_MAGIC)  # read from the run folders
+    recorded = json.loads((copy / "results.json").read_text())["runs"]
+    assert [r["curve"] for r in recorded] == [r["curve"] for r in json.loads((out / "results.json").read_text())["runs"]]
+    for run in recorded:
+        del run["curve"]
+    (copy / "results.json").write_text(json.dumps(results | {"runs": recorded}))
+    shutil.rmtree(copy / "runs")
+    drawn = (copy / "curves.png").read_bytes()
+    assert main(["bench", "--render", str(copy)]) == 0
+    assert (copy / "curves.png").read_bytes() == drawn  # the only figure of those runs is kept
+    assert capsys.readouterr().out.split()[-1] == str(copy / "results.md")
+    assert "no curve for maze_elm seed 0: its record has none" in caplog.text
+    assert "curves.png left as it was" in caplog.text
 
 
 def test_render_probes_the_finished_runs_a_stopped_bench_left_unprobed(bench, tmp_path, capsys):
@@ -189,7 +224,7 @@ def test_resume_reruns_only_the_run_that_is_missing(bench, configs, tmp_path, ca
     results = json.loads((copy / "results.json").read_text())
     cartpole, maze = results["runs"]
     assert cartpole["reused"] and cartpole["wall_seconds"] == old["runs"][0]["wall_seconds"]
-    assert cartpole["probe"] == old["runs"][0]["probe"]
+    assert cartpole["probe"] == old["runs"][0]["probe"] and cartpole["curve"] == old["runs"][0]["curve"]
     assert not maze["reused"] and maze["status"] == "finished" and maze["probe"]["q_rmse"] is not None
     assert results["date"] == old["date"] and len(results["resumed"]) == 1
 

@@ -26,6 +26,21 @@ def test_a_finished_run_is_read_back_on_resume_and_passes_only_at_the_threshold(
     runs = [script.run_pair("torchrl_elm/Maze-v0", "chelm", seed, tmp_path, resume=True) for seed in (0, 1)]
     assert [r["passed"] for r in runs] == [True, False]
     assert runs[0]["recipe"] is None and runs[0]["solve_frames"] == 14000
+    assert runs[0]["curve"] is None  # a folder without evaluation logs
+
+
+def test_a_runs_periodic_evaluations_are_kept_in_its_row(tmp_path):
+    run_dir = tmp_path / "torchrl_elm_Maze-v0_helm" / "s0"
+    scalars = run_dir / "logs" / "s0" / "scalars"
+    for name, rows in {"eval/return_mean": "2000,0.25\n4000,1.0\n", "eval/success_rate": "2000,0.25\n4000,1.0\n",
+                       "time/train_seconds": "2000,3.0\n4000,7.0\n"}.items():
+        (scalars / name).with_suffix(".csv").parent.mkdir(parents=True, exist_ok=True)
+        (scalars / f"{name}.csv").write_text(rows)
+    (run_dir / "config.yaml").write_text("env: torchrl_elm/Maze-v0\nmodel: helm\n")
+    (run_dir / "summary.json").write_text(json.dumps(summary(1.0, 4000)))
+    row = script.run_pair("torchrl_elm/Maze-v0", "helm", 0, tmp_path, resume=True)
+    assert row["curve"] == {"frames": [2000.0, 4000.0], "seconds": [3.0, 7.0],
+                            "metrics": {"return_mean": [0.25, 1.0], "success_rate": [0.25, 1.0]}}
 
 
 def test_the_table_counts_passes_errors_and_the_recipe_and_both_files_are_written(tmp_path):

@@ -249,12 +249,13 @@ def _plot(args: argparse.Namespace) -> int:
 def _bench(args: argparse.Namespace, argv: Sequence[str]) -> int:
     from torchrl_elm.bench.plan import load_recipe, parse_list, parse_seeds, task_recipes
     from torchrl_elm.bench.report import render
-    from torchrl_elm.bench.runner import BenchSpec, probe_missing, run_bench
+    from torchrl_elm.bench.runner import BenchSpec, probe_missing, record_missing_curves, run_bench
 
     if args.render is not None:
         given = [f"--{n}" for n in ("task", "models", "recipes", "tier", "out") if getattr(args, n) is not None]
         if given or args.resume or args.overrides:
             raise ConfigError(f"--render only re-renders an existing benchmark: drop {', '.join(given) or '--resume/--set'}")
+        record_missing_curves(args.render)
         probe_missing(args.render, on_probe=lambda folder: print(f"probed {folder}", file=sys.stderr, flush=True))
         for path in render(args.render):
             if path is not None:

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from torchrl_elm.atomic_files import write_text_atomic
+from torchrl_elm.bench.curves import curve_record
 from torchrl_elm.bench.plan import Recipe, interleave
 from torchrl_elm.bench.probes import probe_checkpoint
 from torchrl_elm.bench.processes import resume_command, run_measured, train_command
@@ -97,7 +98,7 @@ def _record(recipe: Recipe, seed: int, out: Path) -> dict[str, Any]:
     folder = run_dir(out, recipe.name, seed)
     return {"recipe": recipe.name, "task": recipe.task, "model": recipe.model, "seed": seed, "out": str(folder),
             "status": None, "exit_code": None, "continued": False, "reused": False, "wall_seconds": None,
-            "peak_rss_mb": None, "summary": None, "probe": None}
+            "peak_rss_mb": None, "summary": None, "curve": None, "probe": None}
 
 
 def run_one(recipe: Recipe, seed: int, spec: BenchSpec) -> dict[str, Any]:
@@ -111,7 +112,8 @@ def run_one(recipe: Recipe, seed: int, spec: BenchSpec) -> dict[str, Any]:
     record |= {"exit_code": measured.exit_code, "continued": continued, "wall_seconds": measured.wall_seconds,
                "peak_rss_mb": measured.peak_rss_mb}
     if measured.exit_code == 0 and (folder / SUMMARY_NAME).is_file():
-        record |= {"status": "finished", "summary": json.loads((folder / SUMMARY_NAME).read_text())}
+        record |= {"status": "finished", "summary": json.loads((folder / SUMMARY_NAME).read_text()),
+                   "curve": curve_record(folder)}
     else:
         record["status"] = "failed"
     return record
@@ -125,8 +127,10 @@ def _reused(recipe: Recipe, seed: int, out: Path, previous: dict[str, Any] | Non
     summary = json.loads((folder / SUMMARY_NAME).read_text())
     for old in (previous or {}).get("runs", []):
         if old["recipe"] == recipe.name and old["seed"] == seed and old["status"] == "finished":
-            return old | {"out": str(folder), "summary": summary, "reused": True}
-    return _record(recipe, seed, out) | {"status": "finished", "summary": summary, "reused": True}
+            return old | {"out": str(folder), "summary": summary, "reused": True,
+                          "curve": old.get("curve") or curve_record(folder)}
+    return _record(recipe, seed, out) | {"status": "finished", "summary": summary, "reused": True,
+                                         "curve": curve_record(folder)}
 
 
 def progress_line(record: dict[str, Any], done: int, total: int, eta_seconds: float | None,
@@ -238,6 +242,47 @@ def probe_missing(out: str | Path, *, on_probe: Callable[[str], None] | None = N
         ['results/bench-maze/runs/maze_dqn/s0']
     """
     return _probe_unprobed(Path(out), load_results(out), on_probe)
+
+
+def record_missing_curves(out: str | Path) -> list[str]:
+    """Reads into ``out/results.json`` the curves its finished runs' records lack, from their folders.
+
+    A ``results.json`` written before the records kept their evaluation curve has none; where a
+    run's folder is still there and still holds that run (its ``summary.json`` is the record's,
+    not a later run's in the same place) its curve is read
+    (:func:`~torchrl_elm.bench.curves.curve_record`) and the file rewritten once, so
+    ``curves.png`` can then be drawn after the folders are gone.
+
+    Returns:
+        The folders whose curves were recorded now.
+
+    Example:
+        >>> record_missing_curves("results/bench-maze")  # doctest: +SKIP
+        ['results/bench-maze/runs/maze_dqn/s0']
+    """
+    out = Path(out)
+    results = load_results(out)
+    recorded = []
+    for record in results["runs"]:
+        if record["status"] == "finished" and record.get("curve") is None and _holds(record):
+            record["curve"] = curve_record(record["out"])
+            if record["curve"] is not None:
+                recorded.append(record["out"])
+    if recorded:
+        _write(out, results)
+    return recorded
+
+
+def _holds(record: dict[str, Any]) -> bool:
+    """Whether the record's folder still holds its run (the same ``summary.json``)."""
+    summary = Path(record["out"]) / SUMMARY_NAME
+    if not summary.is_file():
+        return False
+    if json.loads(summary.read_text()) != record["summary"]:
+        log.warning("%s holds another run than its record's (summary.json differs): its curve is not read",
+                    record["out"])
+        return False
+    return True
 
 
 def _probe_unprobed(out: Path, results: dict[str, Any], on_probe: Callable[[str], None] | None = None) -> list[str]:
