@@ -12,6 +12,7 @@
 # every seed higher, 0.82 on average against 0.68 (0.1: no better on seeds 0 and 3). It learns
 # most of the task, not to the bar: 2/5 seeds, held out 0.84 on average (0.39 with windows of 3),
 # where the bare line (sharp frames) held out 0.0 (recipes/README.md, Defaults without a config).
+# Advantage learning 0.7, and 176 maps at stride 5 (88.3% in the probe), trained no better.
 extends: target_reach_any_elm
 model: lrf
 model_kwargs: {num_maps: 64, filter_size: 5, pool_size: 27, pool_stride: 3}
