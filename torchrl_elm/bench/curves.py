@@ -4,9 +4,10 @@ Each finished run's evaluations are read from its folder once, when it finishes
 (:func:`curve_record`, with :func:`torchrl_elm.plots.read_run`), and kept in its ``results.json``
 record, so the figure is a function of ``results.json`` alone and outlives the run folders
 (:func:`torchrl_elm.bench.runner.record_missing_curves` fills in records written before curves
-were kept, from their folders where those are still there). Each curve is labelled by its model and shifted by its recipe's
-pre-training seconds (as in the table's time to threshold), then drawn with
-:func:`torchrl_elm.plots.plot_panels`: one line per model with its min–max band over seeds.
+were kept, from their folders where those are still there). Each curve is labelled by its model
+and shifted by its recipe's pre-training seconds (as in the table's time to threshold), then
+drawn with :func:`torchrl_elm.plots.plot_panels`: one line per model with its min–max band over
+seeds.
 
 Examples:
     >>> record = {"frames": [100, 200], "seconds": [0.5, 1.0], "metrics": {"return_mean": [1.0, 3.0]}}

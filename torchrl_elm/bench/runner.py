@@ -278,11 +278,14 @@ def _holds(record: dict[str, Any]) -> bool:
     summary = Path(record["out"]) / SUMMARY_NAME
     if not summary.is_file():
         return False
-    if json.loads(summary.read_text()) != record["summary"]:
+    try:
+        same = json.loads(summary.read_text()) == record["summary"]
+    except ValueError:  # a half-written or hand-edited summary.json: not the record's run
+        same = False
+    if not same:
         log.warning("%s holds another run than its record's (summary.json differs): its curve is not read",
                     record["out"])
-        return False
-    return True
+    return same
 
 
 def _probe_unprobed(out: Path, results: dict[str, Any], on_probe: Callable[[str], None] | None = None) -> list[str]:
