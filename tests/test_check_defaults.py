@@ -34,8 +34,9 @@ def test_a_runs_periodic_evaluations_are_kept_in_its_row(tmp_path):
     scalars = run_dir / "logs" / "s0" / "scalars"
     for name, rows in {"eval/return_mean": "2000,0.25\n4000,1.0\n", "eval/success_rate": "2000,0.25\n4000,1.0\n",
                        "time/train_seconds": "2000,3.0\n4000,7.0\n"}.items():
-        (scalars / name).with_suffix(".csv").parent.mkdir(parents=True, exist_ok=True)
-        (scalars / f"{name}.csv").write_text(rows)
+        csv = scalars / f"{name}.csv"
+        csv.parent.mkdir(parents=True, exist_ok=True)
+        csv.write_text(rows)
     (run_dir / "config.yaml").write_text("env: torchrl_elm/Maze-v0\nmodel: helm\n")
     (run_dir / "summary.json").write_text(json.dumps(summary(1.0, 4000)))
     row = script.run_pair("torchrl_elm/Maze-v0", "helm", 0, tmp_path, resume=True)
