@@ -19,6 +19,14 @@ Usage::
     .venv/bin/python recipes/probe_q_star.py --config target_reach_helm \\
         --set env_kwargs.num_targets=null --states 20000 40000
     .venv/bin/python recipes/probe_q_star.py --config object_sorting_shape_chelm --encoder-states 500
+    .venv/bin/python recipes/probe_q_star.py --config target_reach_any_elm --all-actions --episodes 100
+
+``--all-actions`` fits every action's Q* of each state instead of one random action's (as many
+targets as states × actions): the features' capacity, apart from how much one transition per state
+tells. ``--episodes N`` runs the fitted Q's greedy policy for N episodes of the scored env and
+reports their success (``greedy_success_rate``): an optimal-action rate is not a policy's success —
+on the arm KP-ELM's fit, 89% optimal actions, succeeded in 35% of 100 episodes, where a trained
+run's Q, 86% optimal, succeeded in 85–89% (recipes/README.md, *What the probe measures*).
 
 ``--encoder-states N`` fits the encoder (H-ELM's autoencoders, the pixel statistics) on only the
 first N training states, as a run fits it on its ``encoder_fit_frames`` warm-up frames: a fit that
@@ -70,6 +78,27 @@ def optimal_actions_taken(head, features, mask) -> torch.Tensor:
     return torch.as_tensor(mask)[torch.arange(len(features)), greedy].double()
 
 
+def greedy_success(cfg, encoder, head, episodes: int, seed: int) -> float:
+    """Success rate of ``head``'s greedy policy (on ``encoder``'s features) over ``episodes`` episodes of
+    the scored env, seeded ``EPISODE_SEED + 1000 * seed`` on: an episode succeeds where its last step
+    says ``info["is_success"]``."""
+    env = gymnasium.make(cfg.env, **cfg.env_kwargs_for(evaluation=True))
+    successes = 0
+    for e in range(episodes):
+        obs, info = env.reset(seed=EPISODE_SEED + 1000 * seed + e)
+        done = False
+        while not done:
+            action = int(head.predict(encoder.encode(observations(obs[None], cfg)))[0].argmax())
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        successes += bool(info["is_success"])
+    env.close()
+    return successes / episodes
+
+
+EPISODE_SEED = 60_000
+"""``--episodes`` seeds start here: far from the training and evaluation seeds of the recipes."""
+
 STEP_BINS = ((1, 1), (2, 2), (3, 4), (5, 8), (9, None))
 """Bins of steps to the goal for the held-out rate of shortest-path tasks."""
 
@@ -119,9 +148,14 @@ def results_path(out: str | Path, config: str, extras: list[str]) -> Path:
     return out / file_name.replace("=", "-").replace("/", "-")
 
 
-def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: int | None = None) -> dict:
+def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: int | None = None,
+          all_actions: bool = False, episodes: int = 0) -> dict:
     """The fit of ``Q*`` on ``train_states`` and its held-out scores; the encoder is fitted on the
-    first ``encoder_states`` of them (all if None), as training fits it on its warm-up frames."""
+    first ``encoder_states`` of them (all if None), as training fits it on its warm-up frames.
+    ``all_actions`` fits every action's value of each state (else one random action's); ``episodes``
+    > 0 adds the fitted Q's greedy success over that many episodes (:func:`greedy_success`)."""
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 0:
+        raise ValueError(f"episodes must be an int >= 0, got {episodes!r}")
     if encoder_states is not None and not 1 <= encoder_states <= train_states:
         raise ValueError(f"encoder_states must be between 1 and train_states ({train_states}), got {encoder_states}")
     env = gymnasium.make(cfg.env, **cfg.env_kwargs_for(evaluation=True)).unwrapped  # the scored task
@@ -136,7 +170,12 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
     encoder = make_encoder(cfg, tuple(x_train.shape[1:]), "pixels").fit_(x_fit)
     features = encoder.encode(x_train)
     head = LstsqHead(in_features=features.shape[-1], out_features=q_star.shape[1], per_output=True, ridge=cfg.ridge)
-    head.accumulate(features, q_star[torch.arange(train_states), action], action=action).solve_()
+    if all_actions:
+        for a in range(q_star.shape[1]):
+            head.accumulate(features, q_star[:, a], action=torch.full((train_states,), a))
+    else:
+        head.accumulate(features, q_star[torch.arange(train_states), action], action=action)
+    head.solve_()
     fit_seconds = time.perf_counter() - tic
     rmse = float((head.predict(features).double() - q_star).pow(2).mean().sqrt())
     test_correct = optimal_actions_taken(head, encoder.encode(x_test), test["optimal_action_mask"])
@@ -156,6 +195,9 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
         "test_states_unseen": int(unseen.sum()),
         "test_optimal_action_rate_unseen": float(test_correct[unseen].mean()) if unseen.any() else None,
         **by_steps,
+        "fitted_actions": "all" if all_actions else "one random per state",
+        **({"greedy_episodes": episodes, "greedy_success_rate": greedy_success(cfg, encoder, head, episodes, seed)}
+           if episodes else {}),
         "fit_seconds": fit_seconds,
     }
 
@@ -169,6 +211,10 @@ def main() -> None:
     parser.add_argument("--encoder-states", type=int, default=None,
                         help="fit the encoder on only the first N training states (training fits it on "
                              "encoder_fit_frames); default: all of them")
+    parser.add_argument("--all-actions", action="store_true",
+                        help="fit every action's Q* of each state (default: one random action's, like one transition)")
+    parser.add_argument("--episodes", type=int, default=0,
+                        help="also run the fitted Q's greedy policy for N episodes of the scored env and report their success")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="results/probes")
     args = parser.parse_args()
@@ -178,17 +224,21 @@ def main() -> None:
     torch.manual_seed(args.seed)
     rows = []
     for n in args.states:
-        row = probe(cfg, n, args.test_states, args.seed, args.encoder_states)
+        row = probe(cfg, n, args.test_states, args.seed, args.encoder_states, args.all_actions, args.episodes)
         rows.append(row)
         print(f"{Path(args.config).stem} {args.set or ''} states={n}: Q* RMSE {row['train_q_rmse']:.3f}, "
               f"optimal action {row['train_optimal_action_rate']:.3f} (train) "
               f"{row['test_optimal_action_rate']:.3f} (held out; {unseen_text(row)}), {row['features']} features "
               f"(encoder fitted on {row['encoder_fit_states']} states), "
               f"fit {row['fit_seconds']:.1f} s", flush=True)
+        if "greedy_success_rate" in row:
+            print(f"  greedy policy of the fit: success {row['greedy_success_rate']:.3f} over {args.episodes} episodes",
+                  flush=True)
         if "test_optimal_action_rate_by_steps_to_goal" in row:
             print("  held out by steps to the goal: " + by_steps_text(row["test_optimal_action_rate_by_steps_to_goal"]),
                   flush=True)
-    extras = [*args.set, *([f"encoder_states={args.encoder_states}"] if args.encoder_states else [])]
+    extras = [*args.set, *([f"encoder_states={args.encoder_states}"] if args.encoder_states else []),
+              *(["all_actions"] if args.all_actions else [])]
     path = results_path(args.out, args.config, extras)
     write_text_atomic(path, json.dumps({"config": cfg.to_dict(), "overrides": args.set, "machine": machine_info(),
                                        "rows": rows}, indent=2))

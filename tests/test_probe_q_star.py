@@ -71,3 +71,25 @@ def test_probe_fits_the_encoder_on_its_first_encoder_states_as_training_fits_it_
     for bad in (0, 301):
         with pytest.raises(ValueError, match=rf"encoder_states must be between 1 and train_states \(300\), got {bad}"):
             module.probe(maze, train_states=300, test_states=100, seed=0, encoder_states=bad)
+
+
+def test_probe_runs_the_fits_greedy_policy_and_can_fit_every_action_of_each_state():
+    probe = load_recipe_script("probe_q_star").probe
+    maze = load_config(ROOT / "torchrl_elm" / "recipes" / "maze_elm.yaml", overrides=["model_kwargs.num_features=256"])
+    one = probe(maze, train_states=600, test_states=100, seed=0, episodes=10)
+    assert one["fitted_actions"] == "one random per state" and one["greedy_episodes"] == 10
+    # nearly every held-out action optimal, and yet a wrong one on the way loops the greedy walk
+    assert one["test_optimal_action_rate"] > 0.9 and one["greedy_success_rate"] < 1.0
+    every = probe(maze, train_states=600, test_states=100, seed=0, all_actions=True, episodes=10)
+    assert every["fitted_actions"] == "all" and every["greedy_success_rate"] == 1.0
+    reach = load_config(ROOT / "torchrl_elm" / "recipes" / "target_reach_helm.yaml",
+                        overrides=["env_kwargs.num_targets=null", "model_kwargs.hidden_sizes=[64]",
+                                   "model_kwargs.num_features=256"])
+    hard = probe(reach, train_states=600, test_states=200, seed=0, episodes=10)
+    assert hard["greedy_success_rate"] < 0.5  # 600 states of 576 x 576: far from every target
+    hard_every = probe(reach, train_states=600, test_states=200, seed=0, all_actions=True)
+    assert "greedy_success_rate" not in hard_every
+    assert hard_every["test_optimal_action_rate"] > hard["test_optimal_action_rate"]  # 5 targets per state, not 1
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match=rf"episodes must be an int >= 0, got {bad!r}"):
+            probe(maze, train_states=50, test_states=10, seed=0, episodes=bad)
