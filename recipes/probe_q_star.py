@@ -78,6 +78,10 @@ def optimal_actions_taken(head, features, mask) -> torch.Tensor:
     return torch.as_tensor(mask)[torch.arange(len(features)), greedy].double()
 
 
+EPISODE_SEED = 60_000
+"""``--episodes`` seeds start here: far from the training and evaluation seeds of the recipes."""
+
+
 def greedy_success(cfg, encoder, head, episodes: int, seed: int) -> float:
     """Success rate of ``head``'s greedy policy (on ``encoder``'s features) over ``episodes`` episodes of
     the scored env, seeded ``EPISODE_SEED + 1000 * seed`` on: an episode succeeds where its last step
@@ -95,9 +99,6 @@ def greedy_success(cfg, encoder, head, episodes: int, seed: int) -> float:
     env.close()
     return successes / episodes
 
-
-EPISODE_SEED = 60_000
-"""``--episodes`` seeds start here: far from the training and evaluation seeds of the recipes."""
 
 STEP_BINS = ((1, 1), (2, 2), (3, 4), (5, 8), (9, None))
 """Bins of steps to the goal for the held-out rate of shortest-path tasks."""
