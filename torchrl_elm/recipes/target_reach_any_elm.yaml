@@ -7,9 +7,9 @@
 # Trained so it learns most of the task, not to the bar: 1/5 seeds, held out 0.72 on average
 # (0.74 on 100 episodes; recipes/README.md, Blurred frames); a longer schedule, larger batches or
 # shorter training episodes did no better (seed 0), nor 30 fitted-Q rounds per solve or 8,192
-# units; H-ELM so
-# held out 0.7. The fit of every action's exact Q* with these features steers 0.66 of episodes
-# (probe_q_star.py --all-actions --episodes 100): the features, not fitted Q-iteration, fall short.
+# units; H-ELM so held out 0.7. The fit of every action's exact Q* with these features steers 0.66
+# of episodes (probe_q_star.py --all-actions --episodes 100): the features, not fitted
+# Q-iteration, fall short.
 extends: target_reach_any_kpelm
 model: elm
 model_kwargs: {num_features: 4096}
