@@ -10,9 +10,9 @@
 # units; H-ELM so held out 0.7. The fit of every action's exact Q* with these features steers 0.66
 # of episodes (probe_q_star.py --all-actions --episodes 100): the features, not fitted
 # Q-iteration, fall short. Better-screening units need not train better: at input scale 2 (tanh,
-# or cos) they steer 0.74-0.75 there, yet trained held out 0.57 (tanh, seed 0) and 0.38, 0.17
-# (cos, seeds 0, 1) on 100 episodes against this recipe's 0.70, 0.79; tanh at 0.5 and 0.7
-# (screens 0.26, 0.37) held out 0.47 and 0.58 (seed 0), so the scale stays 1.
+# or cos) they steer 0.74-0.75 there, yet trained held out 0.57, 0.64 (tanh) and 0.38, 0.17
+# (cos; seeds 0, 1) on 100 episodes against this recipe's 0.70, 0.79; tanh at 0.7 (screen 0.37)
+# 0.58, 0.77 and at 0.5 (0.26) 0.47 (seed 0), so the scale stays 1.
 extends: target_reach_any_kpelm
 model: elm
 model_kwargs: {num_features: 4096}
