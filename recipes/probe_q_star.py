@@ -28,6 +28,14 @@ reports their success (``greedy_success_rate``): an optimal-action rate is not a
 on the arm KP-ELM's fit, 89% optimal actions, succeeded in 35% of 100 episodes, where a trained
 run's Q, 86% optimal, succeeded in 85–89% (recipes/README.md, *What the probe measures*).
 
+``--bellman-rounds R`` fits Q not to the exact Q* but by R rounds of fitted Q-iteration over the same
+states, each with its sampled action's (or, with ``--all-actions``, every action's) exact transition
+from the oracle env: targets ``r + γ max_a' Q(s', a')`` from the previous round's β, the recipe's
+ridge and γ, plain Q-learning targets (no time limit: for the tasks whose Q* does not depend on the
+steps left — maze, puzzle, arm). Every state and action is then covered as no ε-greedy replay
+covers them, so a fit that scores as the exact-Q* fit does and a trained run that does not says
+the trained run's data, not bootstrapping with these features, is what falls short.
+
 ``--encoder-states N`` fits the encoder (H-ELM's autoencoders, the pixel statistics) on only the
 first N training states, as a run fits it on its ``encoder_fit_frames`` warm-up frames: a fit that
 is good with all states and poor with N says the warm-up, not the features, is short.
@@ -43,6 +51,7 @@ import time
 from pathlib import Path
 
 import gymnasium
+import numpy as np
 import torch
 from tensordict import TensorDict
 
@@ -104,6 +113,42 @@ STEP_BINS = ((1, 1), (2, 2), (3, 4), (5, 8), (9, None))
 """Bins of steps to the goal for the held-out rate of shortest-path tasks."""
 
 
+def transitions(env, states, actions: torch.Tensor) -> dict[str, torch.Tensor]:
+    """The oracle ``env``'s step from each of ``states`` by its action: the next frames (uint8
+    HWC), rewards and termination flags (a time limit is not the env's: none truncates here)."""
+    frames, rewards, terminated = [], [], []
+    for state, action in zip(states, actions.tolist(), strict=True):
+        env.set_state(state)
+        frame, reward, term, _, _ = env.step(action)
+        frames.append(frame)
+        rewards.append(reward)
+        terminated.append(term)
+    return {"frames": torch.as_tensor(np.stack(frames)), "rewards": torch.tensor(rewards, dtype=torch.float64),
+            "terminated": torch.tensor(terminated, dtype=torch.bool)}
+
+
+def fitted_q_iteration(head, features, actions, step, next_features, gamma: float, rounds: int) -> None:
+    """``rounds`` rounds of fitted Q-iteration on fixed transitions: each solves ``head``'s β for the
+    targets ``r + γ (1 − terminated) max_a' Q(s', a')`` of the previous round's β (0 at first); the
+    Gram of ``features`` is formed once.
+
+    Example (one-hot features: state 0 steps to state 1, which steps to the goal for reward 1):
+        >>> head = LstsqHead(in_features=2, out_features=1, per_output=True, bias=False, ridge=1e-9)
+        >>> step = {"rewards": torch.tensor([0.0, 1.0], dtype=torch.float64), "terminated": torch.tensor([False, True])}
+        >>> phi, next_phi = torch.eye(2), torch.tensor([[0.0, 1.0], [0.0, 0.0]])
+        >>> fitted_q_iteration(head, phi, torch.zeros(2, dtype=torch.long), step, next_phi, gamma=0.5, rounds=3)
+        >>> [round(float(q), 3) for q in head.predict(phi)[:, 0]]
+        [0.5, 1.0]
+    """
+    head.add_rows_(features, actions)
+    continues = (~step["terminated"]).double()
+    for _ in range(rounds):
+        bootstrap = head.predict(next_features).double().max(-1).values
+        head.reset_targets_()
+        head.accumulate(features, step["rewards"] + gamma * continues * bootstrap, action=actions, targets_only=True)
+        head.solve_()
+
+
 def rate_by_steps(correct: torch.Tensor, q_star: torch.Tensor, gamma: float) -> dict[str, dict[str, float]]:
     """Optimal-action rate per bin of steps to the goal, from ``Q*(s, a) = gamma ** d(s')``.
 
@@ -150,13 +195,16 @@ def results_path(out: str | Path, config: str, extras: list[str]) -> Path:
 
 
 def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: int | None = None,
-          all_actions: bool = False, episodes: int = 0) -> dict:
+          all_actions: bool = False, episodes: int = 0, bellman_rounds: int = 0) -> dict:
     """The fit of ``Q*`` on ``train_states`` and its held-out scores; the encoder is fitted on the
     first ``encoder_states`` of them (all if None), as training fits it on its warm-up frames.
     ``all_actions`` fits every action's value of each state (else one random action's); ``episodes``
-    > 0 adds the fitted Q's greedy success over that many episodes (:func:`greedy_success`)."""
-    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 0:
-        raise ValueError(f"episodes must be an int >= 0, got {episodes!r}")
+    > 0 adds the fitted Q's greedy success over that many episodes (:func:`greedy_success`);
+    ``bellman_rounds`` > 0 fits Q by that many rounds of fitted Q-iteration over the states' exact
+    transitions (:func:`fitted_q_iteration`) instead of to Q*."""
+    for name, value in (("episodes", episodes), ("bellman_rounds", bellman_rounds)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise ValueError(f"{name} must be an int >= 0, got {value!r}")
     if encoder_states is not None and not 1 <= encoder_states <= train_states:
         raise ValueError(f"encoder_states must be between 1 and train_states ({train_states}), got {encoder_states}")
     env = gymnasium.make(cfg.env, **cfg.env_kwargs_for(evaluation=True)).unwrapped  # the scored task
@@ -171,12 +219,20 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
     encoder = make_encoder(cfg, tuple(x_train.shape[1:]), "pixels").fit_(x_fit)
     features = encoder.encode(x_train)
     head = LstsqHead(in_features=features.shape[-1], out_features=q_star.shape[1], per_output=True, ridge=cfg.ridge)
-    if all_actions:
+    if bellman_rounds:
+        fitted = torch.arange(train_states).repeat(q_star.shape[1]) if all_actions else torch.arange(train_states)
+        if all_actions:
+            action = torch.arange(q_star.shape[1]).repeat_interleave(train_states)
+        step = transitions(env, [train["states"][i] for i in fitted.tolist()], action)
+        fitted_q_iteration(head, features[fitted], action, step,
+                           encoder.encode(observations(step["frames"].numpy(), cfg)), cfg.gamma, bellman_rounds)
+    elif all_actions:
         for a in range(q_star.shape[1]):
             head.accumulate(features, q_star[:, a], action=torch.full((train_states,), a))
+        head.solve_()
     else:
         head.accumulate(features, q_star[torch.arange(train_states), action], action=action)
-    head.solve_()
+        head.solve_()
     fit_seconds = time.perf_counter() - tic
     rmse = float((head.predict(features).double() - q_star).pow(2).mean().sqrt())
     test_correct = optimal_actions_taken(head, encoder.encode(x_test), test["optimal_action_mask"])
@@ -197,6 +253,7 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
         "test_optimal_action_rate_unseen": float(test_correct[unseen].mean()) if unseen.any() else None,
         **by_steps,
         "fitted_actions": "all" if all_actions else "one random per state",
+        "targets": f"{bellman_rounds} rounds of fitted Q-iteration" if bellman_rounds else "exact Q*",
         **({"greedy_episodes": episodes, "greedy_success_rate": greedy_success(cfg, encoder, head, episodes, seed)}
            if episodes else {}),
         "fit_seconds": fit_seconds,
@@ -216,6 +273,9 @@ def main() -> None:
                         help="fit every action's Q* of each state (default: one random action's, like one transition)")
     parser.add_argument("--episodes", type=int, default=0,
                         help="also run the fitted Q's greedy policy for N episodes of the scored env and report their success")
+    parser.add_argument("--bellman-rounds", type=int, default=0,
+                        help="fit Q by R rounds of fitted Q-iteration over the states' exact transitions instead of "
+                             "to the exact Q* (every state and action covered: bootstrapping alone, without a replay's gaps)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="results/probes")
     args = parser.parse_args()
@@ -225,13 +285,14 @@ def main() -> None:
     torch.manual_seed(args.seed)
     rows = []
     for n in args.states:
-        row = probe(cfg, n, args.test_states, args.seed, args.encoder_states, args.all_actions, args.episodes)
+        row = probe(cfg, n, args.test_states, args.seed, args.encoder_states, args.all_actions, args.episodes,
+                    args.bellman_rounds)
         rows.append(row)
         print(f"{Path(args.config).stem} {args.set or ''} states={n}: Q* RMSE {row['train_q_rmse']:.3f}, "
               f"optimal action {row['train_optimal_action_rate']:.3f} (train) "
               f"{row['test_optimal_action_rate']:.3f} (held out; {unseen_text(row)}), {row['features']} features "
               f"(encoder fitted on {row['encoder_fit_states']} states), "
-              f"fit {row['fit_seconds']:.1f} s", flush=True)
+              f"fit {row['fit_seconds']:.1f} s to {row['targets']}", flush=True)
         if "greedy_success_rate" in row:
             print(f"  greedy policy of the fit: success {row['greedy_success_rate']:.3f} over {args.episodes} episodes",
                   flush=True)
@@ -239,7 +300,8 @@ def main() -> None:
             print("  held out by steps to the goal: " + by_steps_text(row["test_optimal_action_rate_by_steps_to_goal"]),
                   flush=True)
     extras = [*args.set, *([f"encoder_states={args.encoder_states}"] if args.encoder_states else []),
-              *(["all_actions"] if args.all_actions else [])]
+              *(["all_actions"] if args.all_actions else []),
+              *([f"bellman_rounds={args.bellman_rounds}"] if args.bellman_rounds else [])]
     path = results_path(args.out, args.config, extras)
     write_text_atomic(path, json.dumps({"config": cfg.to_dict(), "overrides": args.set, "machine": machine_info(),
                                        "rows": rows}, indent=2))

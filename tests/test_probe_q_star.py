@@ -93,3 +93,20 @@ def test_probe_runs_the_fits_greedy_policy_and_can_fit_every_action_of_each_stat
     for bad in (-1, 1.5, True):
         with pytest.raises(ValueError, match=rf"episodes must be an int >= 0, got {bad!r}"):
             probe(maze, train_states=50, test_states=10, seed=0, episodes=bad)
+
+
+def test_probe_can_fit_q_by_fitted_q_iteration_over_the_states_exact_transitions():
+    probe = load_recipe_script("probe_q_star").probe
+    maze = load_config(ROOT / "torchrl_elm" / "recipes" / "maze_elm.yaml", overrides=["model_kwargs.num_features=256"])
+    exact = probe(maze, train_states=600, test_states=100, seed=0, all_actions=True)
+    one_round = probe(maze, train_states=600, test_states=100, seed=0, all_actions=True, bellman_rounds=1)
+    iterated = probe(maze, train_states=600, test_states=100, seed=0, all_actions=True, bellman_rounds=40,
+                     episodes=10)
+    assert exact["targets"] == "exact Q*" and iterated["targets"] == "40 rounds of fitted Q-iteration"
+    # one round knows only the reward one step away; forty carry it across the maze to Q*
+    assert one_round["train_q_rmse"] > 0.3 and one_round["test_optimal_action_rate"] < 0.5
+    assert iterated["train_q_rmse"] < 0.1 and iterated["test_optimal_action_rate"] > 0.9
+    assert iterated["greedy_success_rate"] == 1.0
+    for bad in (-1, 2.0, True):
+        with pytest.raises(ValueError, match=rf"bellman_rounds must be an int >= 0, got {bad!r}"):
+            probe(maze, train_states=50, test_states=10, seed=0, bellman_rounds=bad)
