@@ -127,6 +127,11 @@ def transitions(env, states, actions: torch.Tensor) -> dict[str, torch.Tensor]:
             "terminated": torch.tensor(terminated, dtype=torch.bool)}
 
 
+ENCODE_CHUNK = 8192
+"""Next frames encoded this many at a time: the float images of every action's successor of 20,000
+arm states would hold ~5 GB at once."""
+
+
 def fitted_q_iteration(head, features, actions, step, next_features, gamma: float, rounds: int) -> None:
     """``rounds`` rounds of fitted Q-iteration on fixed transitions: each solves ``head``'s β for the
     targets ``r + γ (1 − terminated) max_a' Q(s', a')`` of the previous round's β (0 at first); the
@@ -224,8 +229,9 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
         if all_actions:
             action = torch.arange(q_star.shape[1]).repeat_interleave(train_states)
         step = transitions(env, [train["states"][i] for i in fitted.tolist()], action)
-        fitted_q_iteration(head, features[fitted], action, step,
-                           encoder.encode(observations(step["frames"].numpy(), cfg)), cfg.gamma, bellman_rounds)
+        next_features = torch.cat([encoder.encode(observations(frames.numpy(), cfg))
+                                   for frames in step["frames"].split(ENCODE_CHUNK)])
+        fitted_q_iteration(head, features[fitted], action, step, next_features, cfg.gamma, bellman_rounds)
     elif all_actions:
         for a in range(q_star.shape[1]):
             head.accumulate(features, q_star[:, a], action=torch.full((train_states,), a))
