@@ -12,7 +12,9 @@
 # Q-iteration, fall short. Better-screening units need not train better: at input scale 2 (tanh,
 # or cos) they steer 0.74-0.75 there, yet trained held out 0.57, 0.64 (tanh) and 0.38, 0.17
 # (cos; seeds 0, 1) on 100 episodes against this recipe's 0.70, 0.79; tanh at 0.7 (screen 0.37)
-# 0.58, 0.77 and at 0.5 (0.26) 0.47 (seed 0), so the scale stays 1.
+# 0.58, 0.77 and at 0.5 (0.26) 0.47 (seed 0), so the scale stays 1. Not for bootstrapping: with
+# every state and action covered (probe_q_star.py --bellman-rounds 60) cos at 2 steers 0.55, tanh
+# at 1 0.47; what falls short with the narrower units is in training's replay and returns.
 extends: target_reach_any_kpelm
 model: elm
 model_kwargs: {num_features: 4096}
