@@ -115,7 +115,7 @@ STEP_BINS = ((1, 1), (2, 2), (3, 4), (5, 8), (9, None))
 
 def transitions(env, states, actions: torch.Tensor) -> dict[str, torch.Tensor]:
     """The oracle ``env``'s step from each of ``states`` by its action: the next frames (uint8
-    HWC), rewards and termination flags (a time limit is not the env's: none truncates here)."""
+    HWC), rewards and termination flags (``env`` is the base env: no time limit truncates)."""
     frames, rewards, terminated = [], [], []
     for state, action in zip(states, actions.tolist(), strict=True):
         env.set_state(state)
@@ -225,9 +225,9 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
     features = encoder.encode(x_train)
     head = LstsqHead(in_features=features.shape[-1], out_features=q_star.shape[1], per_output=True, ridge=cfg.ridge)
     if bellman_rounds:
-        fitted = torch.arange(train_states).repeat(q_star.shape[1]) if all_actions else torch.arange(train_states)
-        if all_actions:
-            action = torch.arange(q_star.shape[1]).repeat_interleave(train_states)
+        fitted = torch.arange(train_states)
+        if all_actions:  # state i's action a is row a * train_states + i
+            fitted, action = fitted.repeat(q_star.shape[1]), torch.arange(q_star.shape[1]).repeat_interleave(train_states)
         step = transitions(env, [train["states"][i] for i in fitted.tolist()], action)
         next_features = torch.cat([encoder.encode(observations(frames.numpy(), cfg))
                                    for frames in step["frames"].split(ENCODE_CHUNK)])
