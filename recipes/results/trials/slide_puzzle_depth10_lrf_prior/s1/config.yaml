@@ -1,0 +1,73 @@
+env: torchrl_elm/SlidePuzzle-v0
+env_kwargs:
+  min_scramble_depth: 1
+  full_depth_probability: 0.5
+eval_env_kwargs:
+  min_scramble_depth: null
+  full_depth_probability: 0.0
+env_wrappers: []
+preset: none
+from_pixels: false
+obs_key: null
+image_size: 32
+grayscale: false
+median_color_distance: false
+blur_sigma: null
+frame_stack: 1
+discretize: null
+model: lrf
+model_kwargs:
+  num_maps: 64
+  filter_size: 5
+  pool_size: 3
+  pool_stride: 3
+standardize: null
+encoder_fit_frames: 4000
+ridge: 0.001
+prior: true
+gamma: 0.95
+double_dqn: false
+advantage_learning: 0.5
+n_steps: 1
+loss_mode: fitted_q
+bellman_iterations: 10
+bellman_tol: null
+decay: 0.99
+solve_sample_size: null
+lr: 0.0005
+batch_size: 64
+updates_per_batch: 50
+target_update_interval: 250
+target_tau: null
+max_grad_norm: 10.0
+td_loss: l2
+frames: 40000
+frames_per_batch: 2000
+num_envs: 20
+collectors: 1
+init_random_frames: 4000
+buffer_size: 100000
+replay_storage: memory
+replay_dir: null
+eps_start: 1.0
+eps_end: 0.05
+eps_frames: 5000
+eval_interval: 1000
+eval_first: 250
+eval_episodes: 20
+eval_fresh_seeds: true
+threshold: null
+stop_on_solve: true
+stop_streak: 3
+seed: 1
+device: cpu
+logger: csv
+wandb_project: null
+wandb_entity: null
+wandb_group: null
+tags: []
+out: /work/t35/plrf_prior_s1
+progress: false
+threads: 1
+checkpoint_every: 20
+dist_timeout_s: 60.0
