@@ -30,8 +30,8 @@ run's Q, 86% optimal, succeeded in 85–89% (recipes/README.md, *What the probe 
 
 ``--bellman-rounds R`` fits Q not to the exact Q* but by R rounds of fitted Q-iteration over the same
 states, each with its sampled action's (or, with ``--all-actions``, every action's) exact transition
-from the oracle env: targets ``r + γ max_a' Q(s', a')`` from the previous round's β, the recipe's
-ridge and γ, plain Q-learning targets (no time limit: for the tasks whose Q* does not depend on the
+from the oracle env, solved by training's ``LstsqQLoss``: targets ``r + γ max_a' Q(s', a')`` from the
+previous round's β, the recipe's ridge and γ, plain Q-learning targets (no time limit: for the tasks whose Q* does not depend on the
 steps left — maze, puzzle, arm). Every state and action is then covered as no ε-greedy replay
 covers them, so a fit that scores as the exact-Q* fit does and a trained run that does not says
 the trained run's data, not bootstrapping with these features, is what falls short.
@@ -54,6 +54,9 @@ import gymnasium
 import numpy as np
 import torch
 from tensordict import TensorDict
+from tensordict.nn import TensorDictSequential
+from torchrl.data import OneHot
+from torchrl.modules import QValueActor
 
 import envs  # noqa: F401  (registers the project's env ids)
 from envs.oracle import ShortestPathOracle
@@ -61,6 +64,7 @@ from torchrl_elm.atomic_files import write_text_atomic
 from torchrl_elm.config import load_config
 from torchrl_elm.machine import machine_info
 from torchrl_elm.modules import LstsqHead
+from torchrl_elm.objectives import LstsqQLoss
 from torchrl_elm.pipeline import image_transforms, make_encoder
 from torchrl_elm.recipes import config_file
 
@@ -132,26 +136,17 @@ ENCODE_CHUNK = 8192
 arm states would hold ~5 GB at once."""
 
 
-def fitted_q_iteration(head, features, actions, step, next_features, gamma: float, rounds: int) -> None:
-    """``rounds`` rounds of fitted Q-iteration on fixed transitions: each solves ``head``'s β for the
-    targets ``r + γ (1 − terminated) max_a' Q(s', a')`` of the previous round's β (0 at first); the
-    Gram of ``features`` is formed once.
-
-    Example (one-hot features: state 0 steps to state 1, which steps to the goal for reward 1):
-        >>> head = LstsqHead(in_features=2, out_features=1, per_output=True, bias=False, ridge=1e-9)
-        >>> step = {"rewards": torch.tensor([0.0, 1.0], dtype=torch.float64), "terminated": torch.tensor([False, True])}
-        >>> phi, next_phi = torch.eye(2), torch.tensor([[0.0, 1.0], [0.0, 0.0]])
-        >>> fitted_q_iteration(head, phi, torch.zeros(2, dtype=torch.long), step, next_phi, gamma=0.5, rounds=3)
-        >>> [round(float(q), 3) for q in head.predict(phi)[:, 0]]
-        [0.5, 1.0]
-    """
-    head.add_rows_(features, actions)
-    continues = (~step["terminated"]).double()
-    for _ in range(rounds):
-        bootstrap = head.predict(next_features).double().max(-1).values
-        head.reset_targets_()
-        head.accumulate(features, step["rewards"] + gamma * continues * bootstrap, action=actions, targets_only=True)
-        head.solve_()
+def fitted_q_iteration(encoder, head, features, actions, step, next_features, gamma: float, rounds: int) -> None:
+    """``rounds`` rounds of fitted Q-iteration on fixed transitions, by training's own
+    :class:`~torchrl_elm.objectives.LstsqQLoss` (one-step TD targets, no advantage learning): each
+    round solves ``head``'s β for ``r + γ (1 − terminated) max_a' Q(s', a')`` of the round before,
+    from the transitions' cached ``features`` and ``next_features`` (``encoder`` is not run again)."""
+    actor = QValueActor(TensorDictSequential(encoder, head), spec=OneHot(head.out_features))
+    key, terminated = head.in_keys[0], step["terminated"][:, None]
+    data = TensorDict({key: features, "action": actions,
+                       "next": {key: next_features, "reward": step["rewards"][:, None],
+                                "done": terminated, "terminated": terminated}}, batch_size=[len(actions)])
+    LstsqQLoss(actor, gamma=gamma, bellman_iterations=rounds).solve_(data)
 
 
 def rate_by_steps(correct: torch.Tensor, q_star: torch.Tensor, gamma: float) -> dict[str, dict[str, float]]:
@@ -231,13 +226,13 @@ def probe(cfg, train_states: int, test_states: int, seed: int, encoder_states: i
         step = transitions(env, [train["states"][i] for i in fitted.tolist()], action)
         next_features = torch.cat([encoder.encode(observations(frames.numpy(), cfg))
                                    for frames in step["frames"].split(ENCODE_CHUNK)])
-        fitted_q_iteration(head, features[fitted], action, step, next_features, cfg.gamma, bellman_rounds)
-    elif all_actions:
-        for a in range(q_star.shape[1]):
-            head.accumulate(features, q_star[:, a], action=torch.full((train_states,), a))
-        head.solve_()
+        fitted_q_iteration(encoder, head, features[fitted], action, step, next_features, cfg.gamma, bellman_rounds)
     else:
-        head.accumulate(features, q_star[torch.arange(train_states), action], action=action)
+        if all_actions:
+            for a in range(q_star.shape[1]):
+                head.accumulate(features, q_star[:, a], action=torch.full((train_states,), a))
+        else:
+            head.accumulate(features, q_star[torch.arange(train_states), action], action=action)
         head.solve_()
     fit_seconds = time.perf_counter() - tic
     rmse = float((head.predict(features).double() - q_star).pow(2).mean().sqrt())
